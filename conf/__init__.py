@@ -1,0 +1,1 @@
+"""Hydra configs of every stage (installed as the package ``tactic_conf``; see tactic_data/stage.py)."""
