@@ -9,7 +9,6 @@ VENV=${VENV:-.venv}
 
 need_apt=()
 ldconfig -p | grep -q 'libEGL.so.1' || need_apt+=(libegl1 libegl-mesa0 libgl1 libgles2)
-ldconfig -p | grep -q 'libOSMesa' || need_apt+=(libosmesa6)
 ldconfig -p | grep -q 'libavcodec.so' || need_apt+=(ffmpeg)
 if [ ${#need_apt[@]} -gt 0 ]; then
   if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null; then
