@@ -16,7 +16,7 @@ class KinematicsBenchConfig:
     repeats: int = 200  # timed calls of the batched implementation
     pinocchio_repeats: int = 5  # timed calls of the Pinocchio loop (each loops over `batch`)
     dtype: str = "float32"  # float32 or float64
-    threads: int = 2  # torch intra-op threads
+    threads: int = 1  # torch intra-op threads (one is fastest for these small ops on 2 cores)
     seed: int = 0
 
 

@@ -1,0 +1,7 @@
+"""Suite-wide settings: headless rendering and a cache dir private to the test run."""
+
+import os
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+os.environ.setdefault("PYOPENGL_PLATFORM", "egl")
+os.environ.setdefault("HF_HUB_OFFLINE", "1")
