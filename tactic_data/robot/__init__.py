@@ -8,6 +8,7 @@ from tactic_data.robot import gen3
 from tactic_data.robot.batched import BatchedKinematics
 from tactic_data.robot.kinematics import Kinematics, KinematicsResult
 from tactic_data.robot.limits import check_configurations
+from tactic_data.robot.mjcf import mjcf_string
 from tactic_data.robot.skin import MOUNTS, N_TAXELS, TAXEL_NAMES, TAXELS, Taxel
 from tactic_data.robot.urdf import gen3_urdf_path, urdf_string
 

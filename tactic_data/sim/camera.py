@@ -1,0 +1,135 @@
+"""The fixed RGB-D camera: RGB (uint8), metric depth (uint16 mm, 0 = invalid) and segmentation classes.
+
+Rendering is headless through EGL (``MUJOCO_GL=egl``; set here if unset). One render pass gives RGB and
+depth (read back together); segmentation is a second pass with MuJoCo's id colours, mapped from geoms to
+the classes of :data:`tactic_data.sim.world.SEGMENTATION_CLASSES`. Shadows, reflections and multisampling
+are off: on software EGL they cost several times the rest of the frame.
+
+Conventions: ``K`` is the OpenCV pinhole matrix (pixel centres at integer coordinates, so
+cx = (W - 1) / 2); ``T_base_camera`` is the camera's optical frame (x right, y down, z forward, as
+ROS ``*_optical_frame``) in the robot base frame. Depth is the z-depth along the optical axis.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+import mujoco  # noqa: E402
+import numpy as np  # noqa: E402
+
+from tactic_data.sim.world import World, focal_px, look_at  # noqa: E402
+
+
+@dataclass
+class CameraFrame:
+    """One camera sample, stamped with simulation time."""
+
+    timestamp_ns: int
+    rgb: np.ndarray  # (H, W, 3) uint8
+    depth: np.ndarray  # (H, W) uint16, millimetres, 0 = invalid
+    segmentation: np.ndarray | None  # (H, W) uint8 class ids, None when the pass was skipped
+
+
+class SimCamera:
+    """Renders the world's fixed camera. Create after the World; close() frees the GL context."""
+
+    def __init__(self, world: World, camera_pos, camera_lookat):
+        self.world = world
+        cfg = world.camera_cfg
+        self.width, self.height = int(cfg.width), int(cfg.height)
+        m = world.model
+        if self.width > m.vis.global_.offwidth or self.height > m.vis.global_.offheight:
+            raise ValueError(f"camera {self.width}x{self.height} exceeds the offscreen buffer")
+        f = focal_px(cfg)
+        self.K = np.array([[f, 0.0, (self.width - 1) / 2], [0.0, f, (self.height - 1) / 2], [0.0, 0.0, 1.0]])
+        self.T_base_camera = np.eye(4)
+        self.T_base_camera[:3, :3] = look_at(camera_pos, camera_lookat)
+        self.T_base_camera[:3, 3] = camera_pos
+        self.depth_min_mm = cfg.depth_min_m * 1e3
+        self.depth_max_mm = cfg.depth_max_m * 1e3
+        self.segmentation_default = cfg.segmentation
+
+        self._gl = mujoco.GLContext(self.width, self.height)
+        self._gl.make_current()
+        self._con = mujoco.MjrContext(m, mujoco.mjtFontScale.mjFONTSCALE_100.value)
+        mujoco.mjr_setBuffer(mujoco.mjtFramebuffer.mjFB_OFFSCREEN.value, self._con)
+        self._con.readDepthMap = mujoco.mjtDepthMap.mjDEPTH_ZEROFAR
+        self._scene = mujoco.MjvScene(m, maxgeom=2000)
+        for flag in (mujoco.mjtRndFlag.mjRND_SHADOW, mujoco.mjtRndFlag.mjRND_REFLECTION,
+                     mujoco.mjtRndFlag.mjRND_SKYBOX, mujoco.mjtRndFlag.mjRND_FOG):
+            self._scene.flags[flag] = False
+        self._opt = mujoco.MjvOption()
+        self._opt.geomgroup[:] = 1
+        self._opt.geomgroup[5] = 0  # group 5: invisible helpers (sites of pads, goal markers)
+        self._opt.sitegroup[:] = 0
+        self._cam = mujoco.MjvCamera()
+        self._cam.type = mujoco.mjtCamera.mjCAMERA_FIXED
+        self._cam.fixedcamid = world.camera_id
+        self._rect = mujoco.MjrRect(0, 0, self.width, self.height)
+        self._rgb = np.empty((self.height, self.width, 3), dtype=np.uint8)
+        self._seg = np.empty((self.height, self.width, 3), dtype=np.uint8)
+        self._zbuf = np.empty((self.height, self.width), dtype=np.float32)
+        extent = m.stat.extent
+        self.znear, self.zfar = m.vis.map.znear * extent, m.vis.map.zfar * extent
+
+    def render(self, segmentation: bool | None = None) -> CameraFrame:
+        """Render the current state. ``segmentation=False`` skips the second pass (the fast path)."""
+        if self._con is None:
+            raise RuntimeError("camera is closed")
+        seg = self.segmentation_default if segmentation is None else segmentation
+        self._gl.make_current()
+        m, d = self.world.model, self.world.data
+        mujoco.mjv_updateScene(m, d, self._opt, None, self._cam, mujoco.mjtCatBit.mjCAT_ALL.value, self._scene)
+        mujoco.mjr_render(self._rect, self._scene, self._con)
+        mujoco.mjr_readPixels(self._rgb, self._zbuf, self._rect, self._con)
+        rgb = np.flipud(self._rgb).copy()
+        depth = self._depth_mm(np.flipud(self._zbuf))
+        classes = self._segmentation() if seg else None
+        return CameraFrame(self.world.time_ns, rgb, depth, classes)
+
+    def _depth_mm(self, z: np.ndarray) -> np.ndarray:
+        # Inverse of the projection's depth mapping (as mujoco.Renderer does for mjDEPTH_ZEROFAR).
+        near, far = self.znear, self.zfar
+        c = -0.5 * (-(far + near) / (far - near)) - 0.5
+        dcoef = -0.5 * (-(2.0 * far * near) / (far - near))
+        metres = dcoef / (z.astype(np.float64) + c)
+        mm = np.rint(metres * 1e3)
+        valid = (mm >= self.depth_min_mm) & (mm <= self.depth_max_mm)
+        return np.where(valid, mm, 0).astype(np.uint16)
+
+    def _segmentation(self) -> np.ndarray:
+        flags = self._scene.flags
+        flags[mujoco.mjtRndFlag.mjRND_SEGMENT] = True
+        flags[mujoco.mjtRndFlag.mjRND_IDCOLOR] = True
+        try:
+            mujoco.mjr_render(self._rect, self._scene, self._con)
+            mujoco.mjr_readPixels(self._seg, None, self._rect, self._con)
+        finally:
+            flags[mujoco.mjtRndFlag.mjRND_SEGMENT] = False
+            flags[mujoco.mjtRndFlag.mjRND_IDCOLOR] = False
+        img = np.flipud(self._seg).astype(np.int32)
+        segid = img[..., 0] + (img[..., 1] << 8) + (img[..., 2] << 16)  # 0 = nothing, else scene geom + 1
+        ngeom = self._scene.ngeom
+        lut = np.zeros(ngeom + 2, dtype=np.uint8)
+        geom_type = mujoco.mjtObj.mjOBJ_GEOM
+        for i in range(ngeom):
+            g = self._scene.geoms[i]
+            if g.objtype == geom_type and g.segid >= 0:
+                lut[g.segid + 1] = self.world.geom_class[g.objid]
+        return lut[np.minimum(segid, ngeom + 1)]
+
+    def close(self) -> None:
+        if self._con is not None:
+            self._gl.make_current()
+            self._con.free()
+            self._con = None
+            self._gl.free()
+
+    def __del__(self) -> None:
+        try:
+            self.close()
+        except Exception:  # interpreter shutdown: GL may already be gone
+            pass
