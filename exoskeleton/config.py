@@ -40,6 +40,7 @@ class TeleopConfig:
     feedforward: bool = True  # add the target's own velocity (finite difference of targets)
     velocity_scale: float = 1.0  # fraction of the robot's velocity limits the teleop may use
     position_margin_rad: float = 0.02  # targets and commands stay this far inside the position limits
+    max_command_step_rad: float = 0.02  # bound on any joint's commanded motion per tick (|v| / rate_hz), rad
     max_target_step_rad: float = 0.3  # a target change larger than this between two ticks holds the robot
     stale_timeout_s: float = 0.05  # no exoskeleton sample younger than this holds the robot (bus lost)
     pair_tolerance_rad: float = 0.05  # per-joint agreement needed before teleoperation engages

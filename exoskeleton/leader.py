@@ -10,6 +10,7 @@
 
 from __future__ import annotations
 
+import threading
 import time
 from typing import Callable
 
@@ -31,6 +32,7 @@ class LeaderArm:
         self.trigger = Trigger(cfg.trigger, self.calibration.trigger_zero_rad)
         self.teleop = Teleoperator(self.calibration, limits, cfg.teleop, notify)
         self._trigger_events: list[TriggerEvent] = []
+        self._lock = threading.Lock()
 
     def start(self) -> "LeaderArm":
         self.bus.connect()
@@ -50,7 +52,8 @@ class LeaderArm:
     def _on_sample(self, sample: ExoSample) -> None:  # reader thread
         ev = self.trigger.update(sample.trigger, sample.t_ns)
         if ev is not None:
-            self._trigger_events.append(ev)
+            with self._lock:
+                self._trigger_events.append(ev)
 
     def latest(self) -> ExoSample | None:
         return self.stream.latest()
@@ -59,7 +62,8 @@ class LeaderArm:
         return self.stream.drain()
 
     def trigger_events(self) -> list[TriggerEvent]:
-        out, self._trigger_events = self._trigger_events, []
+        with self._lock:
+            out, self._trigger_events = self._trigger_events, []
         return out
 
     @property

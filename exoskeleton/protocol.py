@@ -77,13 +77,19 @@ def stuff(body: bytes) -> bytes:
 
 
 def unstuff(body: bytes) -> bytes:
-    """Inverse of :func:`stuff`: drop the 0xFD that follows FF FF FD."""
+    """Inverse of :func:`stuff`: drop the stuffing 0xFD of FF FF FD FD.
+
+    Lenient like the SDK's own removeStuffing: an FF FF FD not followed by FD is kept as is (the Python
+    SDK 4.1 transmits instruction packets unstuffed: txPacket discards what addStuffing returns).
+    """
     out = bytearray()
     i = 0
-    while i < len(body):
+    n = len(body)
+    while i < n:
         out.append(body[i])
-        if body[i] == 0xFD and len(out) >= 3 and out[-2] == 0xFF and out[-3] == 0xFF:
-            i += 1  # skip the stuffing byte (well-formed senders always put one here)
+        if (body[i] == 0xFD and i + 1 < n and body[i + 1] == 0xFD and len(out) >= 3
+                and out[-2] == 0xFF and out[-3] == 0xFF):
+            i += 1  # skip the stuffing byte
         i += 1
     return bytes(out)
 

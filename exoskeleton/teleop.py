@@ -80,7 +80,8 @@ class Teleoperator:
         self.dt = 1.0 / self.cfg.rate_hz
         m = self.cfg.position_margin_rad
         self.lo, self.hi = limits.lower + m, limits.upper - m
-        self.vmax = limits.velocity * self.cfg.velocity_scale
+        # velocity bound per joint: the robot's limit (scaled) and the per-tick step bound
+        self.vmax = np.minimum(limits.velocity * self.cfg.velocity_scale, self.cfg.max_command_step_rad * self.cfg.rate_hz)
         self.state = PAIRING
         self.events: list[TeleopEvent] = []
         self._last_target: np.ndarray | None = None
@@ -140,6 +141,7 @@ class Teleoperator:
         delta = target - q
         if np.all(np.abs(delta) <= self.cfg.pair_tolerance_rad):
             self.state = ENGAGED
+            self._last_target = None  # no feedforward from targets seen before engaging
             self._event(t_ns, "engaged", "exoskeleton and robot agree: teleoperation engaged",
                         {"deltas": delta.tolist()})
             return self._track(target, q, t_ns)

@@ -1,0 +1,110 @@
+"""Figures of ``tactic bench exo``: bus rate against the emulator, what each fault gives, paired start.
+
+The emulator runs in its own process (``python -m exoskeleton.emulator``) so the timed client has the
+interpreter to itself, as with real servos. The Hydra wrapper is ``tactic_data.exo_stage.bench``.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+
+import numpy as np
+
+from exoskeleton.bus import ExoBus, ExoReadError
+from exoskeleton.calibration import ExoCalibration
+from exoskeleton.config import ExoBusConfig, TeleopConfig
+from exoskeleton.emulator import EmulatorProcess
+from exoskeleton.teleop import ENGAGED, HOLD, RobotLimits, Teleoperator
+
+
+def identity_calibration() -> ExoCalibration:
+    return ExoCalibration.from_posture([0.0] * 7, 0.0, [0.0] * 7, [1] * 7, [1.0] * 7)
+
+
+def simulate_paired_start(limits: RobotLimits, offset_rad: float, joint: int = 1, ticks: int = 400,
+                          cfg: TeleopConfig | None = None) -> dict:
+    """Robot at q0, exoskeleton ``offset_rad`` away on ``joint``: integrate the commands until engaged."""
+    cfg = cfg or TeleopConfig()
+    teleop = Teleoperator(identity_calibration(), limits, cfg)
+    from exoskeleton.bus import ExoSample
+
+    q = np.zeros(7)
+    exo = np.zeros(7)
+    exo[joint] = offset_rad
+    dt_ns = int(1e9 / cfg.rate_hz)
+    steps, approach_steps, engaged_at = [], [], None
+    for k in range(ticks):
+        t = k * dt_ns
+        cmd = teleop.step(ExoSample(t, k, exo, np.zeros(7), 0.0), q, t)
+        step = cmd.velocity / cfg.rate_hz
+        steps.append(np.max(np.abs(step)))
+        if cmd.state != ENGAGED:
+            approach_steps.append(steps[-1])
+        q = q + step
+        if cmd.state == ENGAGED and engaged_at is None:
+            engaged_at = k
+    return {"offset_rad": offset_rad, "joint": joint + 1,
+            "approach_max_step_rad": float(max(approach_steps, default=0.0)),
+            "approach_step_bound_rad": cfg.approach_speed_rad_s / cfg.rate_hz,
+            "max_step_rad": float(max(steps)), "command_step_bound_rad": cfg.max_command_step_rad, "engaged_after_s": None if engaged_at is None else engaged_at / cfg.rate_hz,
+            "final_error_rad": float(np.max(np.abs(q - exo)))}
+
+
+def _fault_case(emu: EmulatorProcess, bus: ExoBus, teleop: Teleoperator, fault: dict, clear: dict | None) -> dict:
+    good = bus.read()
+    teleop.step(good, good.joints, good.t_ns)
+    emu.command(fault)
+    out: dict = {"fault": fault["fault"]}
+    try:
+        sample = bus.read()
+    except ExoReadError as exc:
+        out["bus_error"] = exc.kind
+        out["sdk_message"] = exc.detail
+        t = bus.clock() + int(0.1e9)  # the next control tick without a fresh sample
+        cmd = teleop.step(good, good.joints, t)
+        out["diagnosis"] = {k: v for k, v in bus.diagnose().items() if v != "ok"}
+    else:
+        out["hardware_errors"] = sample.hardware_errors
+        cmd = teleop.step(sample, sample.joints, sample.t_ns)
+    out["teleop_state"] = cmd.state
+    out["commanded_speed_max"] = float(np.max(np.abs(cmd.velocity)))
+    out["hold_reason"] = cmd.reason
+    out["holds"] = bool(cmd.state == HOLD and not np.any(cmd.velocity))
+    if clear:
+        emu.command(clear)
+    return out
+
+
+def run_benchmark(reads: int, baud_rate: int, return_delay_time: int, pair_offset_rad: float,
+                  limits: RobotLimits) -> dict:
+    figures: dict = {"bench": "exo", "cpu_count": os.cpu_count(), "baud_rate": baud_rate}
+    with EmulatorProcess(angles=[0.05] * 8, extra_args=["--trajectory", "sine"]) as emu:
+        cfg = ExoBusConfig(port=emu.port, baud_rate=baud_rate, return_delay_time=return_delay_time)
+        with ExoBus(cfg) as bus:
+            ms = np.empty(reads)
+            t_start = time.perf_counter()
+            for i in range(reads):
+                t0 = time.perf_counter()
+                bus.read()
+                ms[i] = (time.perf_counter() - t0) * 1e3
+            wall = time.perf_counter() - t_start
+            figures.update({
+                "reads": reads, "read_rate_hz": round(reads / wall, 1),
+                "read_p50_ms": round(float(np.percentile(ms, 50)), 3),
+                "read_p99_ms": round(float(np.percentile(ms, 99)), 3),
+                "read_failures": bus.counters.failures,
+            })
+            n = cfg.retries + 1  # enough to defeat every retry of one read
+            teleop = Teleoperator(identity_calibration(), limits, TeleopConfig(pair_tolerance_rad=1.0))
+            figures["faults"] = [
+                _fault_case(emu, bus, teleop, {"fault": "timeout", "ids": [3], "count": n}, None),
+                _fault_case(emu, bus, teleop, {"fault": "crc", "ids": [3], "count": n}, None),
+                _fault_case(emu, bus, teleop, {"fault": "missing", "id": 3}, {"restore": 3}),
+                _fault_case(emu, bus, teleop, {"fault": "hardware_error", "id": 5, "bits": 32}, None),
+            ]
+            bus.reboot(5)
+            figures["recovered_after_faults"] = not bus.read().hardware_errors
+            figures["bus_counters"] = vars(bus.counters)
+    figures["paired_start"] = simulate_paired_start(limits, pair_offset_rad)
+    return figures
