@@ -109,3 +109,12 @@ def test_configurations_beyond_limits_raise_clamp_or_are_ignored_as_documented()
 def test_unknown_limit_mode_is_refused():
     with pytest.raises(ValueError, match="limits must be one of"):
         BatchedKinematics(limits="wrap")(torch.zeros(7))
+
+
+@pytest.mark.skipif(not torch.cuda.is_available(), reason="needs a CUDA device")
+def test_batched_runs_on_the_gpu_and_agrees_with_the_cpu():
+    q = torch.from_numpy(random_q(256, seed=9))
+    cpu = BatchedKinematics(dtype=torch.float64)(q)
+    gpu = BatchedKinematics(dtype=torch.float64, device="cuda")(q.cuda())
+    for f in FIELDS:
+        torch.testing.assert_close(getattr(gpu, f).cpu(), getattr(cpu, f), atol=1e-12, rtol=0)
