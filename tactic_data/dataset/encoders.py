@@ -1,0 +1,46 @@
+"""Video encoder choices of the build (config group ``build_encoder``, chosen with ``build_encoder@encoder=<name>``): LeRobot's defaults or a faster set.
+
+- ``lerobot``: LeRobot's own defaults (AV1/libsvtav1 colour, lossless HEVC 12-bit depth).
+- ``fast``: H.264 colour and lossless HEVC depth at x264/x265's fastest presets (same depth fidelity).
+Both keep LeRobot's depth quantiser (12-bit log), so depth decodes to millimetres either way.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from tactic_data.stage import register_schema
+
+
+@dataclass
+class EncoderConfig:
+    name: str = "fast"  # preset name (for reports)
+    rgb_codec: str = "h264"  # colour codec: h264, hevc, libsvtav1 ("" = LeRobot's default)
+    rgb_preset: str = "ultrafast"  # codec speed preset ("" = codec default)
+    rgb_crf: int = 23  # colour quality (lower = better, bigger)
+    depth_preset: str = "ultrafast"  # x265 preset of the lossless depth stream ("" = LeRobot's default)
+    gop: int = 2  # keyframe interval (LeRobot's default 2 keeps random access cheap for training)
+    threads: int = 0  # encoder threads (0 = let the codec decide)
+    streaming: bool = True  # feed frames straight to the encoders (no PNG round trip)
+    extra_rgb: dict[str, str] = field(default_factory=dict)  # extra codec options, e.g. {tune: zerolatency}
+
+
+register_schema("encoder_schema", EncoderConfig, group="build_encoder")
+
+
+def lerobot_encoders(cfg: EncoderConfig):
+    """(RGBEncoderConfig | None, DepthEncoderConfig | None) for LeRobotDataset.create/resume."""
+    from lerobot.configs.video import DepthEncoderConfig, RGBEncoderConfig
+
+    rgb = None
+    if cfg.rgb_codec:
+        kw = {"vcodec": cfg.rgb_codec, "g": cfg.gop, "crf": cfg.rgb_crf, "extra_options": dict(cfg.extra_rgb)}
+        if cfg.rgb_preset:
+            kw["preset"] = cfg.rgb_preset
+        rgb = RGBEncoderConfig(**kw)
+    depth = None
+    if cfg.depth_preset:
+        # x265's lossless mode, as LeRobot's default, without its per-episode info lines on stderr.
+        depth = DepthEncoderConfig(preset=cfg.depth_preset, g=cfg.gop,
+                                   extra_options={"x265-params": "lossless=1:log-level=error"})
+    return rgb, depth
