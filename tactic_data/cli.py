@@ -14,12 +14,10 @@ from importlib.metadata import entry_points
 #: Stages of the product that are not built yet: they are listed and refuse to run.
 PLANNED: dict[str, str] = {
     "record": "record demonstrations (exoskeleton teleop) into raw MCAP sessions",
-    "build": "turn raw MCAP sessions into the 40 Hz LeRobot dataset",
     "label": "add proximity masks and progress labels to a dataset",
     "train-wm": "train the latent world model and its draft model",
     "train-iql": "train the goal-conditioned IQL value on world-model latents",
     "deploy": "run the contact-aware MPPI controller (simulation or the real arm)",
-    "dataset": "dataset tools: info, validate, push, pull, viz",
     "viz": "draw an episode or a run in rerun",
 }
 
