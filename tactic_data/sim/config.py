@@ -73,9 +73,9 @@ class ManikinConfig:
 
     scale: float = 1.0  # uniform size scale of every segment
     mass_scale: float = 1.0  # multiplies every segment mass (total 7.9 kg at 1.0)
-    joint_stiffness: float = 0.5  # N·m/rad, passive stiffness of every manikin joint
+    joint_stiffness: float = 0.2  # N·m/rad, passive stiffness of every manikin joint
     joint_damping: float = 0.3  # N·m·s/rad, passive damping of every manikin joint
-    friction: float = 0.6  # sliding friction of manikin on bed
+    friction: float = 0.8  # sliding friction of the manikin (cotton on a sheet)
     marker_size: float = 0.07  # side of the ArUco markers, m
 
 

@@ -1,0 +1,151 @@
+"""side_rollover: roll the supine manikin onto its side (away from the robot) and hold it there.
+
+Progress ξ = (body turn angle, head angle) in rad: the roll of the chest's and the face's normal about the
+body axis from world up (positive away from the robot). Success: turn beyond ``success_angle_deg`` held
+for ``hold_seconds``. The expert reaches over the near side, lowers its wrist beside the chest and
+pushes the upper near flank with the wrist pads, following the body as it turns (feedback on ξ), then
+holds it on its side.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from tactic_data.robot import gen3
+from tactic_data.sim.config import SideRolloverTaskConfig
+from tactic_data.sim.ik import ToolTracker
+from tactic_data.sim.manikin import BED_TOP, TORSO_RADIUS, manikin_scene, roll_angle
+from tactic_data.sim.tasks.base import Task, register_task
+from tactic_data.sim.world import SceneParts, World
+
+HOME = np.deg2rad([0.0, 15.0, 180.0, -130.0, 0.0, 55.0, 90.0])
+DOWN = np.diag([1.0, -1.0, -1.0])
+
+
+class ManikinTask(Task):
+    """Shared by the bed tasks: manikin placement, joint lookup, settling."""
+
+    settle_steps = 400  # physics steps for the manikin to come to rest before the clock starts
+
+    def scene(self) -> SceneParts:
+        return manikin_scene(self.cfg.manikin)
+
+    def bind(self, world: World) -> None:
+        m = world.model
+        self.root_qadr = m.jnt_qposadr[m.joint("manikin_root").id]
+        self.torso = m.body("manikin_torso").id
+        self.head = m.body("manikin_head").id
+        self.manikin_joints = [j for j in range(m.njnt) if m.joint(j).name.startswith("manikin_")
+                               and m.jnt_type[j] == 3]  # hinge
+
+    def joint_angle(self, world: World, name: str) -> float:
+        m = world.model
+        return float(world.data.qpos[m.jnt_qposadr[m.joint(f"manikin_{name}").id]])
+
+    def place_manikin(self, world: World, rng: np.random.Generator, joint_init: dict[str, float]) -> None:
+        c = self.cfg
+        d, m = world.data, world.model
+        self.yaw = np.radians(rng.uniform(*c.manikin_yaw_deg))
+        x, y = rng.uniform(*c.manikin_x), rng.uniform(*c.manikin_y)
+        z = BED_TOP + TORSO_RADIUS * c.manikin.scale + 0.002
+        a = self.root_qadr
+        d.qpos[a:a + 3] = [x, y, z]
+        d.qpos[a + 3:a + 7] = [np.cos(self.yaw / 2), 0.0, 0.0, np.sin(self.yaw / 2)]
+        for j in self.manikin_joints:
+            d.qpos[m.jnt_qposadr[j]] = 0.0
+        for name, value in joint_init.items():
+            d.qpos[m.jnt_qposadr[m.joint(f"manikin_{name}").id]] = value
+        self.body_axis = np.array([-np.sin(self.yaw), np.cos(self.yaw), 0.0])
+
+    def torso_pose(self, world: World) -> tuple[np.ndarray, np.ndarray]:
+        d = world.data
+        return d.xpos[self.torso].copy(), d.xmat[self.torso].reshape(3, 3).copy()
+
+
+@register_task
+class SideRolloverTask(ManikinTask):
+    name = "side_rollover"
+    config_class = SideRolloverTaskConfig
+    progress_names = ("body_turn_rad", "head_turn_rad")
+
+    def __init__(self, cfg: SideRolloverTaskConfig):
+        super().__init__(cfg)
+        self.hold_seconds = cfg.hold_seconds
+        self.tracker = ToolTracker(posture=HOME, max_speed=0.12, force_ref=25.0)
+        self.push_height, self.push_lift = 0.03, 0.3
+        self.q_start_nominal = self.tracker.solve(HOME, gen3.homogeneous(DOWN, [0.30, -0.05, 0.45]))
+
+    def reset(self, world: World, rng: np.random.Generator) -> None:
+        # As a caregiver would, the near arm lies abducted so the flank is free to push.
+        self.place_manikin(world, rng, {"near_shoulder": np.radians(rng.uniform(35.0, 50.0)),
+                                        "far_shoulder": np.radians(rng.uniform(0.0, 15.0))})
+        q = self.q_start_nominal + rng.uniform(-self.cfg.start_noise, self.cfg.start_noise, gen3.N_JOINTS)
+        world.reset_arm(q)
+        self.push_offset = rng.uniform(-0.04, 0.04)  # where along the chest the expert pushes
+
+    def progress(self, world: World) -> np.ndarray:
+        d = world.data
+        body = roll_angle(d.xmat[self.torso].reshape(3, 3), self.body_axis)
+        head = roll_angle(d.xmat[self.head].reshape(3, 3), self.body_axis)
+        return np.array([body, head])
+
+    def condition(self, world: World) -> bool:
+        return self.progress(world)[0] >= np.radians(self.cfg.success_angle_deg)
+
+    def info(self, world: World) -> dict:
+        return {"success_angle_rad": np.radians(self.cfg.success_angle_deg)}
+
+    def expert(self, env):
+        return RolloverPusher(self, env.world, self.tracker, np.radians(self.cfg.success_angle_deg) + 0.2)
+
+    def random_play(self, env):
+        from tactic_data.sim.policies import RandomPlay
+
+        p, _ = self.torso_pose(env.world)
+        lo = np.array([p[0] - 0.25, p[1] - 0.3, BED_TOP + 0.12])
+        hi = np.array([p[0] + 0.05, p[1] + 0.3, BED_TOP + 0.45])
+        nominal = [gen3.homogeneous(DOWN, [p[0] - 0.17, p[1], BED_TOP + 0.2])]
+        return RandomPlay(self.tracker, env.np_random_policy, lo, hi, DOWN, nominal=nominal)
+
+
+class RolloverPusher:
+    """Expert: above the near flank -> down beside the chest -> push away while the turn is short of the
+    target (feedback on the measured turn), then hold."""
+
+    def __init__(self, task: SideRolloverTask, world: World, tracker: ToolTracker, target_turn: float):
+        self.task, self.tracker, self.target_turn = task, tracker, target_turn
+        p, _ = task.torso_pose(world)
+        self.axis = task.body_axis
+        self.lateral = np.cross(self.axis, [0.0, 0.0, 1.0])
+        self.centre = p + task.push_offset * self.axis
+        r = TORSO_RADIUS * task.cfg.manikin.scale
+        # Flange just above the mattress: the vertical wrist meets the flank at its widest point with the
+        # wrist_2 pads; the push goes away and upwards so friction drags the flank up and over.
+        self.push_z = BED_TOP + task.push_height
+        self.start = self.centre - (r + 0.07) * self.lateral
+        self.lift = task.push_lift  # upward component of the push direction
+        self.phase = 0
+        self.push = 0.0
+
+    def _pose(self, p) -> np.ndarray:
+        return gen3.homogeneous(DOWN, p)
+
+    def __call__(self, obs: dict) -> np.ndarray:
+        q = np.asarray(obs["q"], float)
+        tool = self.tracker.tool_pose(q)[:3, 3]
+        turn = float(obs["progress"][0])
+        if self.phase == 0:  # above the near flank
+            target = self.start + [0, 0, self.push_z + 0.15 - self.start[2]]
+            if np.linalg.norm(tool - target) < 0.03:
+                self.phase = 1
+        elif self.phase == 1:  # down beside the chest
+            target = self.start + [0, 0, self.push_z - self.start[2]]
+            if np.linalg.norm(tool - target) < 0.02:
+                self.phase = 2
+        else:  # push while short of the target turn, ease back a little beyond it
+            if turn < self.target_turn:
+                self.push = min(self.push + 0.0015, 0.32)
+            elif turn > self.target_turn + 0.15:
+                self.push = max(self.push - 0.0005, 0.0)
+            target = self.start + self.push * self.lateral + [0, 0, self.push_z - self.start[2] + self.lift * self.push]
+        return self.tracker(q, self._pose(target), forces=obs.get("tactile"))
