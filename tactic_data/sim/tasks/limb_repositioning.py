@@ -74,10 +74,11 @@ class LimbRepositioningTask(ManikinTask):
 
         shoulder, direction = self.arm_line(env.world)
         p = shoulder + 0.2 * direction
-        lo = np.array([p[0] - 0.15, p[1] - 0.2, BED_TOP + 0.06])
+        # Around and over the arm, mostly above it: the arm gets nudged, rarely swept to the goal.
+        lo = np.array([p[0] - 0.15, p[1] - 0.2, BED_TOP + 0.08])
         hi = np.array([p[0] + 0.2, p[1] + 0.2, BED_TOP + 0.35])
         return RandomPlay(self.tracker, env.np_random_policy, lo, hi, DOWN,
-                          nominal=[gen3.homogeneous(DOWN, [p[0] - 0.08, p[1], BED_TOP + 0.06])])
+                          nominal=[gen3.homogeneous(DOWN, [p[0] - 0.08, p[1], BED_TOP + 0.1])])
 
 
 class ArcSweeper:
