@@ -1,0 +1,495 @@
+"""The tactile-skin driver: UDP packets of 4 boards in, 22 calibrated forces with per-pad status out at 100 Hz.
+
+Per board: sequence tracking (gaps, reordering, duplicates, restarts), a raw history for taring and the
+inactive-channel check, and a median + low-pass filter. Every publish tick (:meth:`SkinDriver.publish`)
+filters the new samples, applies the tare and the linear calibration, and sets the watchdog flags.
+Bad datagrams are dropped and counted by reason, never decoded.
+
+    with SkinDriver(cfg.driver, calibration) as drv:      # binds cfg.bind_host:cfg.bind_port
+        frames = drv.drain()                            # SkinFrames since the last call (100 Hz)
+        drv.state()                                     # counters, tare, watchdog, CPU use
+
+A pad with no valid reading (board disconnected, channel inactive, nothing received yet) publishes NaN
+with its status flag set — never zero or an old value presented as new.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import os
+import socket
+import threading
+import time
+from collections import deque
+from dataclasses import dataclass, field
+from enum import IntFlag
+from typing import Callable
+
+import numpy as np
+
+from tactic_data.skin import packet as pk
+from tactic_data.skin.calibration import SkinCalibration
+from tactic_data.skin.config import SkinDriverConfig
+from tactic_data.skin.filters import MedianLowPass, Ring
+from tactic_data.skin.layout import BOARDS, N_PADS, Board
+
+log = logging.getLogger(__name__)
+
+_WRAP = 1 << 32
+_RESTART_BEHIND = 100_000  # a sequence this far behind the newest means the board restarted
+
+
+class PadStatus(IntFlag):
+    """Per-pad status bits of a published frame (0 = OK)."""
+
+    OK = 0
+    UNTARED = 1  # no accepted tare yet: the calibration's intercept is used
+    DISCONNECTED = 2  # no packet from the board within board_timeout_s (or never)
+    PACKET_LOSS = 4  # sequence gaps not filled within the reorder window (recently)
+    LOW_BATTERY = 8  # board battery below low_battery_mv
+    INACTIVE = 16  # channel stuck (no change) or at a rail (0 / 4095) over inactive_window samples
+    REORDERED = 32  # packets arrived out of order (recently)
+    DUPLICATE = 64  # duplicate packets arrived (recently)
+    CORRUPT = 128  # undecodable datagrams came from the board's address (recently)
+
+
+INVALID = PadStatus.DISCONNECTED | PadStatus.INACTIVE  # pads with these publish NaN
+_TRANSIENT = (PadStatus.PACKET_LOSS, PadStatus.REORDERED, PadStatus.DUPLICATE, PadStatus.CORRUPT)
+
+
+@dataclass
+class SkinFrame:
+    t_ns: int  # publish time on the driver's clock
+    seq: int  # publish counter
+    forces: np.ndarray  # (22,) N, taxel order; NaN where the pad has no valid reading
+    status: np.ndarray  # (22,) uint16 PadStatus bits
+    raw: np.ndarray  # (22,) filtered raw readings (ADC counts), NaN where none
+    board_age_ms: np.ndarray  # (4,) time since each board's newest packet (inf: never heard)
+    board_time_us: np.ndarray  # (4,) board clock of each board's newest filtered sample (-1: none)
+
+
+@dataclass
+class BoardCounters:
+    received: int = 0  # valid packets accepted (including late ones)
+    used: int = 0  # packets fed to the filters
+    lost: int = 0  # sequence numbers never received within the reorder window (net of late arrivals)
+    reordered: int = 0  # packets that filled a gap within the reorder window
+    late: int = 0  # packets that arrived after their slot was counted lost or already filtered
+    duplicates: int = 0  # packets with an already received sequence number
+    restarts: int = 0  # sequence restarted (board reboot)
+    dropped: dict = field(default_factory=dict)  # reason -> undecodable datagrams from this board's address
+    battery_mv: int = 0  # newest battery reading
+    tared: bool = False
+
+
+@dataclass
+class TareResult:
+    accepted: bool
+    offsets: np.ndarray  # (22,) raw counts used as the no-contact offset (NaN where refused)
+    std: np.ndarray  # (22,) std of each channel over the window
+    reason: str = ""
+
+
+@dataclass
+class DriverState:
+    boards: dict[int, BoardCounters]
+    dropped: dict[str, int]  # reason -> all dropped datagrams (attributable or not)
+    published: int  # frames published
+    overruns: int  # publish ticks that started more than one period late
+    cpu_s: float  # CPU time used by the driver thread
+    wall_s: float  # time the driver thread has run
+    address: tuple[str, int]
+
+
+class _Board:
+    def __init__(self, board: Board, cfg: SkinDriverConfig):
+        self.board = board
+        self.c = BoardCounters()
+        self.pending: list[tuple[int, int, int, bytes]] = []  # (seq, board_us, recv_ns, payload)
+        self.highest: int | None = None
+        self.missing: dict[int, int] = {}  # seq -> when the gap was seen (ns)
+        self.expired: deque[int] = deque(maxlen=4096)
+        self.last_used: int | None = None
+        self.last_recv_ns: int | None = None
+        self.board_us = -1
+        self.addr = None
+        self.filter = MedianLowPass(board.channels, cfg.median_window, cfg.lowpass_hz, cfg.sample_hz)
+        ring = max(int(cfg.tare_window_s * cfg.sample_hz), cfg.inactive_window)
+        self.ring = Ring(ring, board.channels)
+        self.tare: np.ndarray | None = None
+        self.flag_until: dict[PadStatus, int] = {}
+        self.pads = np.array(board.pads)
+        self.unchanged = np.zeros(board.channels, int)  # samples each channel has stayed constant / at a rail
+        self.prev_row: np.ndarray | None = None
+
+    def flag(self, f: PadStatus, until_ns: int) -> None:
+        self.flag_until[f] = max(self.flag_until.get(f, 0), until_ns)
+
+
+class SkinDriver:
+    def __init__(self, cfg: SkinDriverConfig, calibration: SkinCalibration | None = None,
+                 clock: Callable[[], int] = time.monotonic_ns, boards: tuple[Board, ...] = BOARDS):
+        if calibration is None:
+            if not cfg.calibration:
+                raise ValueError("SkinDriver needs a calibration: set skin.driver.calibration to the JSON of "
+                                 "`tactic skin-calibrate`, or pass a SkinCalibration")
+            calibration = SkinCalibration.load(cfg.calibration)
+        if cfg.publish_hz <= 0 or cfg.median_window < 1:
+            raise ValueError("publish_hz must be > 0 and median_window >= 1")
+        self.cfg, self.calibration, self.clock = cfg, calibration, clock
+        self.boards = {b.board_id: _Board(b, cfg) for b in boards}
+        self.channels = {b.board_id: b.channels for b in boards}
+        self.dropped: dict[str, int] = {}
+        self.published = 0
+        self.overruns = 0
+        self._addr_board: dict = {}
+        self._frames: deque[SkinFrame] = deque(maxlen=cfg.history)
+        self._latest: SkinFrame | None = None
+        self._subscribers: list[Callable[[SkinFrame], None]] = []
+        self._latency = np.full(200_000, np.nan)  # packet receive -> publish, ms (ring)
+        self._board_latency = np.full(200_000, np.nan)  # board timestamp -> publish, ms (ring)
+        self._lat_n = 0
+        self._lock = threading.Lock()  # guards frames/latest/counters snapshots
+        self._tare_request: tuple[threading.Event, list] | None = None
+        self._sock: socket.socket | None = None
+        self._thread: threading.Thread | None = None
+        self._stop = threading.Event()
+        self._cpu_ns = 0
+        self._wall_ns = 0
+        self.address: tuple[str, int] = (cfg.bind_host, cfg.bind_port)
+        self._hold_ns = int(cfg.flag_hold_s * 1e9)
+
+    # -- lifecycle ------------------------------------------------------------------------------------------
+    def start(self) -> "SkinDriver":
+        sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, self.cfg.socket_buffer_bytes)
+        try:
+            sock.bind((self.cfg.bind_host, self.cfg.bind_port))
+        except OSError as exc:
+            sock.close()
+            raise OSError(f"skin driver cannot bind {self.cfg.bind_host}:{self.cfg.bind_port}: {exc}") from exc
+        sock.setblocking(False)
+        self._sock = sock
+        self.address = sock.getsockname()
+        self._stop.clear()
+        self._thread = threading.Thread(target=self._loop, name="skin-driver", daemon=True)
+        self._thread.start()
+        log.info("skin driver listening on %s:%d", *self.address)
+        return self
+
+    def stop(self) -> None:
+        self._stop.set()
+        if self._thread is not None:
+            self._thread.join(timeout=2.0)
+            self._thread = None
+        if self._sock is not None:
+            self._sock.close()
+            self._sock = None
+        log.info("skin driver stopped: %s", self._summary())
+
+    def __enter__(self) -> "SkinDriver":
+        return self.start()
+
+    def __exit__(self, *exc) -> None:
+        self.stop()
+
+    # -- outputs ---------------------------------------------------------------------------------------------
+    def subscribe(self, fn: Callable[[SkinFrame], None]) -> None:
+        """Call ``fn(frame)`` on every publish (in the driver thread: keep it short)."""
+        self._subscribers.append(fn)
+
+    def latest(self) -> SkinFrame | None:
+        with self._lock:
+            return self._latest
+
+    def drain(self) -> list[SkinFrame]:
+        with self._lock:
+            out = list(self._frames)
+            self._frames.clear()
+        return out
+
+    def state(self) -> DriverState:
+        with self._lock:
+            boards = {k: BoardCounters(**{**vars(b.c), "dropped": dict(b.c.dropped)}) for k, b in self.boards.items()}
+            return DriverState(boards, dict(self.dropped), self.published, self.overruns, self._cpu_ns / 1e9,
+                               self._wall_ns / 1e9, self.address)
+
+    def latency_ms(self) -> np.ndarray:
+        """Receive-to-publish latency of the most recent used packets (up to 200k), ms."""
+        with self._lock:
+            return self._latency[:min(self._lat_n, self._latency.size)].copy()
+
+    def board_clock_latency_ms(self) -> np.ndarray:
+        """Board timestamp to publish, ms, of the same packets: end-to-end when the board clock is this
+        host's monotonic clock (the emulator's is); offset by the clock difference on real boards."""
+        with self._lock:
+            return self._board_latency[:min(self._lat_n, self._latency.size)].copy()
+
+    def tare(self, timeout_s: float = 1.0) -> TareResult:
+        """Ask the driver thread to tare every board now (all or nothing); waits for the answer."""
+        if self._thread is None:
+            return self._tare_all(self.clock())
+        done, box = threading.Event(), []
+        self._tare_request = (done, box)
+        if not done.wait(timeout_s):
+            self._tare_request = None
+            raise TimeoutError("skin driver did not answer the tare request")
+        return box[0]
+
+    # -- input ---------------------------------------------------------------------------------------------
+    def ingest(self, data: bytes, addr, recv_ns: int) -> bool:
+        """One datagram. True if it was a valid packet (accepted, duplicate or late); False if dropped."""
+        try:
+            board_id, seq, board_us, battery, n = pk.parse_header(data)
+            if board_id not in self.boards:
+                raise pk.PacketError("unknown_board", f"board {board_id}")
+            if self.channels[board_id] != n:
+                raise pk.PacketError("channel_count", f"{n} channels from board {board_id}")
+            if not pk.in_adc_range(data):
+                raise pk.PacketError("out_of_range")
+            b = self.boards[board_id]
+            if b.addr is not None and addr != b.addr:
+                stale = b.last_recv_ns is None or recv_ns - b.last_recv_ns > self.cfg.board_timeout_s * 1e9
+                if not stale:
+                    raise pk.PacketError("source_mismatch", f"board {board_id} from {addr}, bound to {b.addr}")
+        except pk.PacketError as exc:
+            self._drop(exc.reason, addr, recv_ns)
+            return False
+        if b.addr != addr:
+            if b.addr is not None:
+                self._addr_board.pop(b.addr, None)
+            b.addr = addr
+            self._addr_board[addr] = board_id
+        self._sequence(b, seq, board_us, recv_ns, data, battery)
+        return True
+
+    def _drop(self, reason: str, addr, recv_ns: int) -> None:
+        self.dropped[reason] = self.dropped.get(reason, 0) + 1
+        board_id = self._addr_board.get(addr)
+        if board_id is not None:
+            b = self.boards[board_id]
+            b.c.dropped[reason] = b.c.dropped.get(reason, 0) + 1
+            b.flag(PadStatus.CORRUPT, recv_ns + self._hold_ns)
+
+    def _sequence(self, b: _Board, seq: int, board_us: int, recv_ns: int, data: bytes, battery: int) -> None:
+        c = b.c
+        c.battery_mv = battery
+        b.last_recv_ns = recv_ns
+        if b.highest is None:
+            b.highest = seq
+        else:
+            d = (seq - b.highest) % _WRAP
+            if d == 0:
+                return self._duplicate(b, recv_ns)
+            if d < _WRAP // 2:  # ahead
+                for k in range(1, min(d, 8192)):  # the gap (a huge one is counted without tracking each seq)
+                    b.missing[(b.highest + k) % _WRAP] = recv_ns
+                c.lost += max(0, d - 8192)
+                b.highest = seq
+            elif seq in b.missing:  # fills a gap: reordered
+                del b.missing[seq]
+                c.reordered += 1
+                b.flag(PadStatus.REORDERED, recv_ns + self._hold_ns)
+            elif seq in b.expired:  # its gap was already counted lost
+                b.expired.remove(seq)
+                c.lost -= 1
+                c.late += 1
+                c.received += 1
+                b.flag(PadStatus.REORDERED, recv_ns + self._hold_ns)
+                return
+            elif _WRAP - d > _RESTART_BEHIND:
+                c.restarts += 1
+                b.highest, b.last_used = seq, None
+                b.missing.clear()
+            else:
+                return self._duplicate(b, recv_ns)
+        c.received += 1
+        b.pending.append((seq, board_us, recv_ns, data[pk.HEADER_SIZE:-pk.CRC_SIZE]))
+
+    def _duplicate(self, b: _Board, recv_ns: int) -> None:
+        b.c.duplicates += 1
+        b.flag(PadStatus.DUPLICATE, recv_ns + self._hold_ns)
+
+    # -- publish ---------------------------------------------------------------------------------------------
+    def publish(self, now_ns: int) -> SkinFrame:
+        """Filter what arrived since the last tick, run the watchdogs, and publish one frame."""
+        raw_out = np.full(N_PADS, np.nan)
+        tare = np.full(N_PADS, np.nan)
+        status = np.zeros(N_PADS, np.uint16)
+        age = np.full(len(self.boards), np.inf)
+        board_us = np.full(len(self.boards), -1, np.int64)
+        lat = []
+        for k, b in enumerate(self.boards.values()):
+            lat += self._filter_new(b)
+            self._expire_gaps(b, now_ns)
+            if self.cfg.auto_tare and b.tare is None:
+                self._tare_board(b, now_ns)
+            status[b.pads] = self._board_flags(b, now_ns)
+            if b.last_recv_ns is not None:
+                age[k] = (now_ns - b.last_recv_ns) / 1e6
+            board_us[k] = b.board_us
+            if b.filter.output is not None:
+                raw_out[b.pads] = b.filter.output
+            if b.tare is not None:
+                tare[b.pads] = b.tare
+        cal = self.calibration
+        forces = np.where(np.isnan(tare), cal.gain * raw_out + cal.intercept, cal.gain * (raw_out - tare))
+        invalid = (status & int(INVALID)) != 0
+        forces[invalid] = np.nan
+        raw_out[invalid] = np.nan
+        if self._tare_request is not None:
+            done, box = self._tare_request
+            self._tare_request = None
+            box.append(self._tare_all(now_ns))
+            done.set()
+        frame = SkinFrame(now_ns, self.published, forces, status, raw_out, age, board_us)
+        with self._lock:
+            self.published += 1
+            self._latest = frame
+            self._frames.append(frame)
+            if lat:
+                recv, sent_us = np.asarray(lat, dtype=np.int64).T
+                idx = (self._lat_n + np.arange(recv.size)) % self._latency.size
+                self._latency[idx] = (now_ns - recv) / 1e6
+                self._board_latency[idx] = ((now_ns // 1000 - sent_us) % _WRAP) / 1e3
+                self._lat_n += recv.size
+        for fn in self._subscribers:
+            fn(frame)
+        return frame
+
+    def _filter_new(self, b: _Board) -> list[tuple[int, int]]:
+        if not b.pending:
+            return []
+        base = b.last_used if b.last_used is not None else b.pending[0][0] - 1
+        fresh = []
+        for item in b.pending:
+            if b.last_used is not None and (item[0] - base) % _WRAP >= _WRAP // 2:
+                b.c.late += 1  # older than a sample already filtered: its moment has passed
+            else:
+                fresh.append(item)
+        b.pending = []
+        if not fresh:
+            return []
+        fresh.sort(key=lambda it: (it[0] - base) % _WRAP)
+        raw = np.frombuffer(b"".join(it[3] for it in fresh), dtype="<u2").reshape(len(fresh), -1).astype(float)
+        b.ring.extend(raw)
+        b.filter(raw)
+        # inactive-channel watch: samples since each channel last changed (or left a rail)
+        ext = raw if b.prev_row is None else np.vstack([b.prev_row, raw])
+        lo, hi = ext.min(axis=0), ext.max(axis=0)
+        alive = (lo != hi) & (hi > 0) & (lo < pk.ADC_MAX)
+        b.unchanged = np.where(alive, 0, b.unchanged + raw.shape[0])
+        b.prev_row = raw[-1]
+        b.last_used, b.board_us = fresh[-1][0], fresh[-1][1]
+        b.c.used += len(fresh)
+        return [(it[2], it[1]) for it in fresh]
+
+    def _expire_gaps(self, b: _Board, now_ns: int) -> None:
+        if not b.missing:
+            return
+        horizon = now_ns - self.cfg.reorder_window_s * 1e9
+        gone = [s for s, t in b.missing.items() if t < horizon]
+        for s in gone:
+            del b.missing[s]
+            b.expired.append(s)
+        if gone:
+            b.c.lost += len(gone)
+            b.flag(PadStatus.PACKET_LOSS, now_ns + self._hold_ns)
+
+    def _board_flags(self, b: _Board, now_ns: int) -> np.ndarray:
+        common = PadStatus.OK
+        if b.last_recv_ns is None or now_ns - b.last_recv_ns > self.cfg.board_timeout_s * 1e9:
+            common |= PadStatus.DISCONNECTED
+        if b.c.battery_mv and b.c.battery_mv < self.cfg.low_battery_mv:
+            common |= PadStatus.LOW_BATTERY
+        if b.tare is None:
+            common |= PadStatus.UNTARED
+        for f in _TRANSIENT:
+            if b.flag_until.get(f, 0) > now_ns:
+                common |= f
+        return np.where(b.unchanged >= self.cfg.inactive_window, int(common | PadStatus.INACTIVE), int(common))
+
+    # -- tare ------------------------------------------------------------------------------------------------
+    def _window(self, b: _Board, now_ns: int) -> tuple[np.ndarray | None, str]:
+        n = int(self.cfg.tare_window_s * self.cfg.sample_hz)
+        if b.last_recv_ns is None or now_ns - b.last_recv_ns > self.cfg.board_timeout_s * 1e9:
+            return None, f"board {b.board.board_id} disconnected"
+        if b.ring.count < n:
+            return None, f"board {b.board.board_id}: {b.ring.count}/{n} samples in the window"
+        return b.ring.last(n), ""
+
+    def _tare_board(self, b: _Board, now_ns: int) -> bool:
+        w, _ = self._window(b, now_ns)
+        if w is None or np.any(w.std(axis=0) > self.cfg.tare_max_std):
+            return False
+        b.tare, b.c.tared = w.mean(axis=0), True
+        log.info("skin board %d tared", b.board.board_id)
+        return True
+
+    def _tare_all(self, now_ns: int) -> TareResult:
+        offsets, stds, problems, windows = np.full(N_PADS, np.nan), np.full(N_PADS, np.nan), [], {}
+        for b in self.boards.values():
+            w, why = self._window(b, now_ns)
+            if w is None:
+                problems.append(why)
+                continue
+            pads = list(b.board.pads)
+            stds[pads] = w.std(axis=0)
+            offsets[pads] = w.mean(axis=0)
+            unstable = [pads[i] for i in np.flatnonzero(stds[pads] > self.cfg.tare_max_std)]
+            if unstable:
+                problems.append(f"pads {unstable} unstable (std > {self.cfg.tare_max_std} counts)")
+            windows[b.board.board_id] = w
+        if problems:
+            log.warning("skin tare refused: %s", "; ".join(problems))
+            return TareResult(False, offsets, stds, "; ".join(problems))
+        for b in self.boards.values():
+            b.tare, b.c.tared = windows[b.board.board_id].mean(axis=0), True
+        log.info("skin tared (max std %.2f counts)", float(np.nanmax(stds)))
+        return TareResult(True, offsets, stds)
+
+    # -- the thread --------------------------------------------------------------------------------------------
+    def _loop(self) -> None:
+        """Sleep to the next publish tick (or poll interval), drain the socket, publish on schedule.
+
+        Waking per datagram would cost more CPU than the packets themselves (3200/s); the socket
+        buffer holds a tick's worth of packets easily. With ``poll_interval_s = 0`` a packet's receive
+        time is when its tick drained it, so the honest end-to-end figure is the board-clock latency
+        (:meth:`board_clock_latency_ms`).
+        """
+        sock, period = self._sock, int(1e9 / self.cfg.publish_hz)
+        poll = self.cfg.poll_interval_s if self.cfg.poll_interval_s > 0 else math.inf
+        if self.cfg.realtime_priority > 0:
+            try:  # SCHED_FIFO for this thread only (needs CAP_SYS_NICE); a hardware driver's usual setting
+                os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(self.cfg.realtime_priority))
+            except (PermissionError, OSError, AttributeError) as exc:
+                log.warning("skin driver: realtime priority refused (%s); running at normal priority", exc)
+        cpu0, wall0 = time.thread_time_ns(), time.monotonic_ns()
+        next_pub = time.monotonic_ns() + period
+        while not self._stop.is_set():
+            now = time.monotonic_ns()
+            if now < next_pub:
+                time.sleep(min(poll, (next_pub - now) / 1e9))
+            while True:  # drain what is queued
+                try:
+                    data, addr = sock.recvfrom(2048)
+                except BlockingIOError:
+                    break
+                except OSError:
+                    return
+                self.ingest(data, addr, self.clock())
+            now = time.monotonic_ns()
+            if now >= next_pub:
+                self.publish(self.clock())
+                next_pub += period
+                if now - next_pub > period:
+                    self.overruns += 1  # late by more than a period (the next ticks catch up)
+                    if now - next_pub > 10 * period:
+                        next_pub = now + period  # stalled > 100 ms: resynchronise instead of a burst
+                self._cpu_ns, self._wall_ns = time.thread_time_ns() - cpu0, time.monotonic_ns() - wall0
+
+    def _summary(self) -> str:
+        parts = [f"board {k}: {b.c.received} ok, {b.c.lost} lost, {b.c.duplicates} dup, {b.c.reordered} reord"
+                 for k, b in self.boards.items()]
+        return f"{self.published} frames; " + "; ".join(parts) + f"; dropped {self.dropped}"
