@@ -48,7 +48,7 @@ class PadStatus(IntFlag):
     DISCONNECTED = 2  # no packet from the board within board_timeout_s (or never)
     PACKET_LOSS = 4  # sequence gaps not filled within the reorder window (recently)
     LOW_BATTERY = 8  # board battery below low_battery_mv
-    INACTIVE = 16  # channel stuck (no change) or at a rail (0 / 4095) over inactive_window samples
+    INACTIVE = 16  # channel reading exactly the same value (stuck, or clipped at 0 / 4095) for inactive_window samples
     REORDERED = 32  # packets arrived out of order (recently)
     DUPLICATE = 64  # duplicate packets arrived (recently)
     CORRUPT = 128  # undecodable datagrams came from the board's address (recently)
@@ -226,10 +226,11 @@ class SkinDriver:
         with self._lock:
             return self._board_latency[:min(self._lat_n, self._latency.size)].copy()
 
-    def tare(self, timeout_s: float = 1.0) -> TareResult:
-        """Ask the driver thread to tare every board now (all or nothing); waits for the answer."""
+    def tare(self, timeout_s: float = 1.0, now_ns: int | None = None) -> TareResult:
+        """Tare every board now (all or nothing). With the thread running this is a request answered at
+        the next publish tick; driven by hand (ingest/publish), ``now_ns`` is the current time."""
         if self._thread is None:
-            return self._tare_all(self.clock())
+            return self._tare_all(self.clock() if now_ns is None else now_ns)
         done, box = threading.Event(), []
         self._tare_request = (done, box)
         if not done.wait(timeout_s):
@@ -375,11 +376,13 @@ class SkinDriver:
         raw = np.frombuffer(b"".join(it[3] for it in fresh), dtype="<u2").reshape(len(fresh), -1).astype(float)
         b.ring.extend(raw)
         b.filter(raw)
-        # inactive-channel watch: samples since each channel last changed (or left a rail)
+        # inactive-channel watch: length of each channel's run of identical readings (a stuck ADC input,
+        # or one clipped at 0 / 4095, repeats exactly; a live FSR channel always has some noise)
         ext = raw if b.prev_row is None else np.vstack([b.prev_row, raw])
-        lo, hi = ext.min(axis=0), ext.max(axis=0)
-        alive = (lo != hi) & (hi > 0) & (lo < pk.ADC_MAX)
-        b.unchanged = np.where(alive, 0, b.unchanged + raw.shape[0])
+        differs = ext != raw[-1]  # (M, C)
+        m = ext.shape[0]
+        last_diff = m - 1 - np.argmax(differs[::-1], axis=0)
+        b.unchanged = np.where(differs.any(axis=0), m - 1 - last_diff, b.unchanged + raw.shape[0])
         b.prev_row = raw[-1]
         b.last_used, b.board_us = fresh[-1][0], fresh[-1][1]
         b.c.used += len(fresh)
