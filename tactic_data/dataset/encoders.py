@@ -19,7 +19,8 @@ class EncoderConfig:
     rgb_preset: str = "ultrafast"  # codec speed preset ("" = codec default)
     rgb_crf: int = 23  # colour quality (lower = better, bigger)
     depth_preset: str = "ultrafast"  # x265 preset of the lossless depth stream ("" = LeRobot's default)
-    gop: int = 2  # keyframe interval (LeRobot's default 2 keeps random access cheap for training)
+    gop: int = 2  # colour keyframe interval (LeRobot's default 2 keeps random access cheap for training)
+    depth_gop: int = 0  # depth keyframe interval (0 = gop); lossless HEVC runs ~3x faster at 20 than at 2
     threads: int = 0  # encoder threads (0 = let the codec decide)
     streaming: bool = True  # feed frames straight to the encoders (no PNG round trip)
     extra_rgb: dict[str, str] = field(default_factory=dict)  # extra codec options, e.g. {tune: zerolatency}
@@ -41,6 +42,6 @@ def lerobot_encoders(cfg: EncoderConfig):
     depth = None
     if cfg.depth_preset:
         # x265's lossless mode, as LeRobot's default, without its per-episode info lines on stderr.
-        depth = DepthEncoderConfig(preset=cfg.depth_preset, g=cfg.gop,
+        depth = DepthEncoderConfig(preset=cfg.depth_preset, g=cfg.depth_gop or cfg.gop,
                                    extra_options={"x265-params": "lossless=1:log-level=error"})
     return rgb, depth

@@ -1,0 +1,54 @@
+"""A kill -9 during `tactic build` leaves earlier episodes intact and loadable; a re-run completes the dataset."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+from tactic_data.dataset.inspect import validate
+
+
+@pytest.mark.slow
+def test_kill_9_during_build_keeps_committed_episodes_and_rerun_resumes(tmp_path, raw_sessions):
+    from lerobot.datasets.lerobot_dataset import LeRobotDataset
+
+    raw, root = tmp_path / "raw", tmp_path / "ds"
+    raw_sessions(raw, 4, seconds=3.0)
+    cmd = [sys.executable, "-m", "tactic_data.cli", "build", f"raw={raw}", f"root={root}", "repo_id=test/crash",
+           "progress=false"]
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    info = root / "meta" / "info.json"
+    try:
+        deadline = time.monotonic() + 300
+        while time.monotonic() < deadline and proc.poll() is None:
+            try:
+                if json.loads(info.read_text())["total_episodes"] >= 1:
+                    break
+            except (OSError, ValueError, KeyError):
+                pass
+            time.sleep(0.05)
+        time.sleep(0.5)  # well into the next episode
+        assert proc.poll() is None, "build finished before it could be killed; make the sessions longer"
+        os.kill(proc.pid, signal.SIGKILL)
+        proc.wait(timeout=30)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    committed = json.loads(info.read_text())["total_episodes"]
+    assert 1 <= committed < 4
+    ds = LeRobotDataset("test/crash", root=root)
+    assert ds.meta.total_episodes == committed
+    ds[len(ds) - 1]  # the last committed frame decodes
+    assert validate(root, decode_depth=False) == []
+    rerun = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
+    assert rerun.returncode == 0, rerun.stderr[-2000:]
+    assert f"{committed} already built" in rerun.stdout
+    ds = LeRobotDataset("test/crash", root=root)
+    assert ds.meta.total_episodes == 4
+    assert validate(root) == []
