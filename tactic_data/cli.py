@@ -17,7 +17,6 @@ PLANNED: dict[str, str] = {
     "label": "add proximity masks and progress labels to a dataset",
     "train-wm": "train the latent world model and its draft model",
     "train-iql": "train the goal-conditioned IQL value on world-model latents",
-    "deploy": "run the contact-aware MPPI controller (simulation or the real arm)",
     "viz": "draw an episode or a run in rerun",
 }
 

@@ -54,13 +54,19 @@ class SelfCollisionCostConfig:
 class EEPoseCostConfig:
     w_position: float = 10.0  # lambda_ee position (the seed's "[1.5.0, 10.0]" read as (orientation, position))
     w_orientation: float = 1.5  # lambda_ee orientation
-    sigma_p: float = 0.1  # m; position scale of Eq. 3
-    sigma_R: float = 1.0  # orientation scale of Eq. 3 (on ‖I − R_gᵀ R‖_F)
+    sigma_p: float = 0.2  # m; position scale of Eq. 3
+    sigma_R: float = 0.3  # orientation scale of Eq. 3 (on ‖I − R_gᵀ R‖_F; 15° of error ≈ 0.37)
 
 
 @dataclass
 class EffortCostConfig:
     weight: float = 1.0  # lambda_u; c_u = ‖u / action_std‖² / 7 (effort in per-joint std units)
+
+
+@dataclass
+class PostureCostConfig:
+    weight: float = 1.0  # c = ‖q − q_ref‖² / 7 with q_ref the episode's start configuration (STORM's null-space
+    # term; not in the seed): keeps the redundant arm from drifting into far-off postures on a short horizon
 
 
 @dataclass
@@ -82,6 +88,7 @@ class CostsConfig:
     self_collision: SelfCollisionCostConfig = field(default_factory=SelfCollisionCostConfig)
     ee_pose: EEPoseCostConfig = field(default_factory=EEPoseCostConfig)
     effort: EffortCostConfig = field(default_factory=EffortCostConfig)
+    posture: PostureCostConfig = field(default_factory=PostureCostConfig)
     active_force: ActiveForceCostConfig = field(default_factory=ActiveForceCostConfig)
 
 
@@ -117,7 +124,7 @@ class ControllerConfig:
 
     name: str = "kinematic"  # controller option name
     rollout: str = "kinematic"  # rollout-model registry (tactic_deploy.rollout.ROLLOUTS)
-    costs: list[str] = field(default_factory=lambda: ["joint_limits", "self_collision", "ee_pose", "effort",
+    costs: list[str] = field(default_factory=lambda: ["joint_limits", "self_collision", "ee_pose", "effort", "posture",
                                                       "active_force"])  # cost-term registry names
     rescoring: str = "none"  # rescoring registry (the world model adds two-fidelity top-M rescoring)
 

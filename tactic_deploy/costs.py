@@ -121,6 +121,18 @@ class EffortCost(CostTerm):
         return TermCost(per_step=(rollout.u / ctx.action_std).square().mean(-1))
 
 
+@COSTS.register("posture")
+class PostureCost(CostTerm):
+    """c = ‖q − q_ref‖² / 7 towards the posture reference (the episode's start configuration)."""
+
+    name = "posture"
+
+    def evaluate(self, rollout, ctx):
+        if ctx.posture is None:
+            return TermCost(per_step=rollout.q.new_zeros(rollout.q.shape[:2]))
+        return TermCost(per_step=(rollout.q - ctx.posture).square().mean(-1))
+
+
 @COSTS.register("active_force")
 class ActiveForceCost(CostTerm):
     """Seed Eq. 4–8: spring forces of the active pads along the rollout, hinge-squared above F_safe."""

@@ -49,6 +49,7 @@ class PlanContext:
     contacts: ContactState
     goal: GoalPose | None
     action_std: torch.Tensor  # (7,)
+    posture: torch.Tensor | None = None  # (7,) posture reference (the first measured q since reset)
     extras: dict = field(default_factory=dict)  # observation-side inputs of learned models (latents, goal latent)
 
 
@@ -130,9 +131,10 @@ class MPPI:
     def reset(self) -> None:
         """Forget the warm start (a new episode)."""
         self.nominal = torch.zeros(self.cfg.horizon, gen3.N_JOINTS, dtype=self.dtype, device=self.device)
+        self.posture: torch.Tensor | None = None
 
     def hold(self, reason: str, **extra) -> PlanResult:
-        self.reset()
+        self.nominal.zero_()  # restart from rest: the warm start is stale after a hold
         return PlanResult(actions=np.zeros((self.cfg.execute, gen3.N_JOINTS)), hold=True, reason=reason, **extra)
 
     # ---- phases ------------------------------------------------------------------------------------
@@ -149,8 +151,10 @@ class MPPI:
             return "force reading contains NaN/inf (a missing pad)"
         s, c = self.cfg.sampling, self.cfg.safety
         contacts = contact_state(q, forces, self.kin, s.f_min, s.f_sat, c.f_safe, c.k_max)
+        if self.posture is None:
+            self.posture = q.clone()
         return PlanContext(q=q, forces=forces, contacts=contacts, goal=goal, action_std=self.action_std,
-                           extras=extras or {})
+                           posture=self.posture, extras=extras or {})
 
     def sample(self, ctx: PlanContext) -> torch.Tensor:
         """(N, H, 7) sequences around the warm-started nominal (particle 0), within the action limits."""
