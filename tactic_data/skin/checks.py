@@ -31,12 +31,15 @@ def soak(duration_s: float, cfg: SkinDriverConfig | None = None, seed: int = 0) 
                                  "--duration", str(duration_s), "--seed", str(seed)],
                                 stdout=subprocess.PIPE, text=True)
         proc.stdout.readline()
-        state0, t0 = drv.state(), time.monotonic()
-        sent = json.loads(proc.stdout.readline())
-        proc.wait(timeout=30)
+        state0 = drv.state()
+        frames = []
+        while proc.poll() is None:  # collect frames as the recorder would (the driver keeps `history` only)
+            time.sleep(0.2)
+            frames += drv.drain()
+        sent = json.loads(proc.stdout.read().strip().splitlines()[-1])
         time.sleep(3 * cfg.reorder_window_s + 0.05)  # let the last packets and gap timers settle
         state = drv.state()
-        frames = drv.drain()
+        frames += drv.drain()
     ts = np.array([f.t_ns for f in frames], dtype=np.int64)
     # every frame from the first to the last one with all boards streaming, skipping 0.5 s of start-up
     live = np.flatnonzero([np.all(f.board_age_ms < 20) for f in frames])

@@ -26,6 +26,7 @@ class SkinDriverConfig:
     flag_hold_s: float = 0.5  # transient flags (loss, reorder, duplicate, corrupt) stay up this long
     poll_interval_s: float = 0.0  # drain the socket this often between publish ticks (0: only at each tick)
     realtime_priority: int = 0  # >0: SCHED_FIFO priority of the driver thread (Linux, needs CAP_SYS_NICE)
+    log_interval_s: float = 10.0  # log the counters this often (0: only at stop)
     history: int = 4096  # published frames kept for drain()
     socket_buffer_bytes: int = 4_194_304  # SO_RCVBUF requested
 

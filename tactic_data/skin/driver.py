@@ -31,7 +31,7 @@ import numpy as np
 from tactic_data.skin import packet as pk
 from tactic_data.skin.calibration import SkinCalibration
 from tactic_data.skin.config import SkinDriverConfig
-from tactic_data.skin.filters import MedianLowPass, Ring
+from tactic_data.skin.filters import MedianLowPass
 from tactic_data.skin.layout import BOARDS, N_PADS, Board
 
 log = logging.getLogger(__name__)
@@ -55,7 +55,8 @@ class PadStatus(IntFlag):
 
 
 INVALID = PadStatus.DISCONNECTED | PadStatus.INACTIVE  # pads with these publish NaN
-_TRANSIENT = (PadStatus.PACKET_LOSS, PadStatus.REORDERED, PadStatus.DUPLICATE, PadStatus.CORRUPT)
+_DISCONNECTED, _LOW_BATTERY, _UNTARED, _INACTIVE = (int(PadStatus.DISCONNECTED), int(PadStatus.LOW_BATTERY),
+                                                   int(PadStatus.UNTARED), int(PadStatus.INACTIVE))
 
 
 @dataclass
@@ -115,16 +116,21 @@ class _Board:
         self.board_us = -1
         self.addr = None
         self.filter = MedianLowPass(board.channels, cfg.median_window, cfg.lowpass_hz, cfg.sample_hz)
-        ring = max(int(cfg.tare_window_s * cfg.sample_hz), cfg.inactive_window)
-        self.ring = Ring(ring, board.channels)
+        self.window_n = int(cfg.tare_window_s * cfg.sample_hz)
+        self.history: deque[np.ndarray] = deque()  # recent raw batches, >= window_n samples in all
+        self.history_n = 0
+        self.count = 0  # raw samples ever filtered
         self.tare: np.ndarray | None = None
-        self.flag_until: dict[PadStatus, int] = {}
+        self.flag_until: dict[int, int] = {}  # transient PadStatus bit -> raised until (ns)
         self.pads = np.array(board.pads)
         self.unchanged = np.zeros(board.channels, int)  # samples each channel has stayed constant / at a rail
         self.prev_row: np.ndarray | None = None
+        self.out_of_order = False  # a packet arrived behind the newest since the last publish
 
     def flag(self, f: PadStatus, until_ns: int) -> None:
-        self.flag_until[f] = max(self.flag_until.get(f, 0), until_ns)
+        f = int(f)
+        if until_ns > self.flag_until.get(f, 0):
+            self.flag_until[f] = until_ns
 
 
 class SkinDriver:
@@ -147,9 +153,7 @@ class SkinDriver:
         self._frames: deque[SkinFrame] = deque(maxlen=cfg.history)
         self._latest: SkinFrame | None = None
         self._subscribers: list[Callable[[SkinFrame], None]] = []
-        self._latency = np.full(200_000, np.nan)  # packet receive -> publish, ms (ring)
-        self._board_latency = np.full(200_000, np.nan)  # board timestamp -> publish, ms (ring)
-        self._lat_n = 0
+        self._latency: deque[tuple[int, int, int]] = deque(maxlen=500_000)  # (publish ns, recv ns, board us)
         self._lock = threading.Lock()  # guards frames/latest/counters snapshots
         self._tare_request: tuple[threading.Event, list] | None = None
         self._sock: socket.socket | None = None
@@ -159,6 +163,7 @@ class SkinDriver:
         self._wall_ns = 0
         self.address: tuple[str, int] = (cfg.bind_host, cfg.bind_port)
         self._hold_ns = int(cfg.flag_hold_s * 1e9)
+        self._timeout_ns = int(cfg.board_timeout_s * 1e9)
 
     # -- lifecycle ------------------------------------------------------------------------------------------
     def start(self) -> "SkinDriver":
@@ -215,16 +220,20 @@ class SkinDriver:
             return DriverState(boards, dict(self.dropped), self.published, self.overruns, self._cpu_ns / 1e9,
                                self._wall_ns / 1e9, self.address)
 
-    def latency_ms(self) -> np.ndarray:
-        """Receive-to-publish latency of the most recent used packets (up to 200k), ms."""
+    def _latency_table(self) -> np.ndarray:
         with self._lock:
-            return self._latency[:min(self._lat_n, self._latency.size)].copy()
+            return np.array(self._latency, dtype=np.int64).reshape(-1, 3)
+
+    def latency_ms(self) -> np.ndarray:
+        """Receive-to-publish latency of the most recent used packets (up to 500k), ms."""
+        t = self._latency_table()
+        return (t[:, 0] - t[:, 1]) / 1e6
 
     def board_clock_latency_ms(self) -> np.ndarray:
         """Board timestamp to publish, ms, of the same packets: end-to-end when the board clock is this
         host's monotonic clock (the emulator's is); offset by the clock difference on real boards."""
-        with self._lock:
-            return self._board_latency[:min(self._lat_n, self._latency.size)].copy()
+        t = self._latency_table()
+        return ((t[:, 0] // 1000 - t[:, 2]) % _WRAP) / 1e3
 
     def tare(self, timeout_s: float = 1.0, now_ns: int | None = None) -> TareResult:
         """Tare every board now (all or nothing). With the thread running this is a request answered at
@@ -251,7 +260,7 @@ class SkinDriver:
                 raise pk.PacketError("out_of_range")
             b = self.boards[board_id]
             if b.addr is not None and addr != b.addr:
-                stale = b.last_recv_ns is None or recv_ns - b.last_recv_ns > self.cfg.board_timeout_s * 1e9
+                stale = b.last_recv_ns is None or recv_ns - b.last_recv_ns > self._timeout_ns
                 if not stale:
                     raise pk.PacketError("source_mismatch", f"board {board_id} from {addr}, bound to {b.addr}")
         except pk.PacketError as exc:
@@ -290,6 +299,7 @@ class SkinDriver:
                 b.highest = seq
             elif seq in b.missing:  # fills a gap: reordered
                 del b.missing[seq]
+                b.out_of_order = True
                 c.reordered += 1
                 b.flag(PadStatus.REORDERED, recv_ns + self._hold_ns)
             elif seq in b.expired:  # its gap was already counted lost
@@ -300,6 +310,7 @@ class SkinDriver:
                 b.flag(PadStatus.REORDERED, recv_ns + self._hold_ns)
                 return
             elif _WRAP - d > _RESTART_BEHIND:
+                b.out_of_order = True
                 c.restarts += 1
                 b.highest, b.last_used = seq, None
                 b.missing.clear()
@@ -324,7 +335,7 @@ class SkinDriver:
         for k, b in enumerate(self.boards.values()):
             lat += self._filter_new(b)
             self._expire_gaps(b, now_ns)
-            if self.cfg.auto_tare and b.tare is None:
+            if self.cfg.auto_tare and b.tare is None and self.published % 10 == 0:  # tries at 10 Hz
                 self._tare_board(b, now_ns)
             status[b.pads] = self._board_flags(b, now_ns)
             if b.last_recv_ns is not None:
@@ -349,12 +360,7 @@ class SkinDriver:
             self.published += 1
             self._latest = frame
             self._frames.append(frame)
-            if lat:
-                recv, sent_us = np.asarray(lat, dtype=np.int64).T
-                idx = (self._lat_n + np.arange(recv.size)) % self._latency.size
-                self._latency[idx] = (now_ns - recv) / 1e6
-                self._board_latency[idx] = ((now_ns // 1000 - sent_us) % _WRAP) / 1e3
-                self._lat_n += recv.size
+            self._latency.extend((now_ns, recv, sent_us) for recv, sent_us in lat)
         for fn in self._subscribers:
             fn(frame)
         return frame
@@ -362,19 +368,22 @@ class SkinDriver:
     def _filter_new(self, b: _Board) -> list[tuple[int, int]]:
         if not b.pending:
             return []
-        base = b.last_used if b.last_used is not None else b.pending[0][0] - 1
-        fresh = []
-        for item in b.pending:
-            if b.last_used is not None and (item[0] - base) % _WRAP >= _WRAP // 2:
-                b.c.late += 1  # older than a sample already filtered: its moment has passed
-            else:
-                fresh.append(item)
+        fresh = b.pending
         b.pending = []
-        if not fresh:
-            return []
-        fresh.sort(key=lambda it: (it[0] - base) % _WRAP)
+        if b.out_of_order:  # only then can a packet be older than one already filtered, or out of place
+            b.out_of_order = False
+            base = b.last_used if b.last_used is not None else min(it[0] for it in fresh) - 1
+            kept = [it for it in fresh if b.last_used is None or (it[0] - base) % _WRAP < _WRAP // 2]
+            b.c.late += len(fresh) - len(kept)  # older than a sample already filtered: its moment has passed
+            fresh = sorted(kept, key=lambda it: (it[0] - base) % _WRAP)
+            if not fresh:
+                return []
         raw = np.frombuffer(b"".join(it[3] for it in fresh), dtype="<u2").reshape(len(fresh), -1).astype(float)
-        b.ring.extend(raw)
+        b.history.append(raw)
+        b.history_n += raw.shape[0]
+        b.count += raw.shape[0]
+        while b.history_n - b.history[0].shape[0] >= b.window_n:
+            b.history_n -= b.history.popleft().shape[0]
         b.filter(raw)
         # inactive-channel watch: length of each channel's run of identical readings (a stuck ADC input,
         # or one clipped at 0 / 4095, repeats exactly; a live FSR channel always has some noise)
@@ -401,26 +410,26 @@ class SkinDriver:
             b.flag(PadStatus.PACKET_LOSS, now_ns + self._hold_ns)
 
     def _board_flags(self, b: _Board, now_ns: int) -> np.ndarray:
-        common = PadStatus.OK
-        if b.last_recv_ns is None or now_ns - b.last_recv_ns > self.cfg.board_timeout_s * 1e9:
-            common |= PadStatus.DISCONNECTED
+        common = 0  # plain ints: IntFlag arithmetic is slow in this per-tick path
+        if b.last_recv_ns is None or now_ns - b.last_recv_ns > self._timeout_ns:
+            common |= _DISCONNECTED
         if b.c.battery_mv and b.c.battery_mv < self.cfg.low_battery_mv:
-            common |= PadStatus.LOW_BATTERY
+            common |= _LOW_BATTERY
         if b.tare is None:
-            common |= PadStatus.UNTARED
-        for f in _TRANSIENT:
-            if b.flag_until.get(f, 0) > now_ns:
+            common |= _UNTARED
+        for f, until in b.flag_until.items():
+            if until > now_ns:
                 common |= f
-        return np.where(b.unchanged >= self.cfg.inactive_window, int(common | PadStatus.INACTIVE), int(common))
+        return np.where(b.unchanged >= self.cfg.inactive_window, common | _INACTIVE, common)
 
     # -- tare ------------------------------------------------------------------------------------------------
     def _window(self, b: _Board, now_ns: int) -> tuple[np.ndarray | None, str]:
         n = int(self.cfg.tare_window_s * self.cfg.sample_hz)
         if b.last_recv_ns is None or now_ns - b.last_recv_ns > self.cfg.board_timeout_s * 1e9:
             return None, f"board {b.board.board_id} disconnected"
-        if b.ring.count < n:
-            return None, f"board {b.board.board_id}: {b.ring.count}/{n} samples in the window"
-        return b.ring.last(n), ""
+        if b.history_n < n:
+            return None, f"board {b.board.board_id}: {b.history_n}/{n} samples in the window"
+        return np.concatenate(b.history)[-n:], ""
 
     def _tare_board(self, b: _Board, now_ns: int) -> bool:
         w, _ = self._window(b, now_ns)
@@ -470,6 +479,7 @@ class SkinDriver:
                 log.warning("skin driver: realtime priority refused (%s); running at normal priority", exc)
         cpu0, wall0 = time.thread_time_ns(), time.monotonic_ns()
         next_pub = time.monotonic_ns() + period
+        next_log = next_pub + int(self.cfg.log_interval_s * 1e9)
         while not self._stop.is_set():
             now = time.monotonic_ns()
             if now < next_pub:
@@ -491,6 +501,9 @@ class SkinDriver:
                     if now - next_pub > 10 * period:
                         next_pub = now + period  # stalled > 100 ms: resynchronise instead of a burst
                 self._cpu_ns, self._wall_ns = time.thread_time_ns() - cpu0, time.monotonic_ns() - wall0
+                if self.cfg.log_interval_s > 0 and now >= next_log:
+                    next_log = now + int(self.cfg.log_interval_s * 1e9)
+                    log.info("skin driver: %s", self._summary())
 
     def _summary(self) -> str:
         parts = [f"board {k}: {b.c.received} ok, {b.c.lost} lost, {b.c.duplicates} dup, {b.c.reordered} reord"
