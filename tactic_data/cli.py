@@ -13,7 +13,6 @@ from importlib.metadata import entry_points
 
 #: Stages of the product that are not built yet: they are listed and refuse to run.
 PLANNED: dict[str, str] = {
-    "record": "record demonstrations (exoskeleton teleop) into raw MCAP sessions",
     "label": "add proximity masks and progress labels to a dataset",
     "train-wm": "train the latent world model and its draft model",
     "train-iql": "train the goal-conditioned IQL value on world-model latents",

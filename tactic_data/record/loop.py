@@ -1,0 +1,271 @@
+"""The teleoperation recording loop: episodes start and stop on the trigger, one raw MCAP per episode.
+
+Per 25 ms control tick (paced to the wall clock, as on hardware):
+  operator  — the simulated operator turns the task's scripted expert / random play into a leader-arm pose
+  teleop    — exoskeleton sample -> clamped joint-velocity command (exoskeleton.LeaderArm, the hardware code)
+  robot     — command held for the tick; physics advanced to each joint-sample and camera instant
+  streams   — robot joints (joints_hz), camera (fps), skin (driver, 100 Hz), exoskeleton (bus, 250 Hz),
+              command (40 Hz) written to the episode's MCAP with their own timestamps
+Between episodes the scene is reset, the leader is re-paired with the robot, and the trigger starts the
+next episode.
+"""
+
+from __future__ import annotations
+
+import logging
+import sys
+import threading
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from tqdm import tqdm
+
+from tactic_data.raw import EpisodeInfo, SessionWriter, next_episode_path
+from tactic_data.record.config import PLAYS, RecordConfig
+from tactic_data.record.pacing import Pacer
+from tactic_data.record.sources import CAMERAS, EXOS, ROBOTS, SKINS
+
+log = logging.getLogger(__name__)
+TRIGGERS = ("exo", "auto", "keyboard")
+MS = 1_000_000
+
+
+@dataclass
+class EpisodeResult:
+    path: str
+    task: str
+    play: str
+    seed: int
+    success: bool
+    seconds: float
+    counts: dict[str, int]
+    ticks: dict
+    events: list[str] = field(default_factory=list)
+
+
+class KeyboardTrigger:
+    """Enter on stdin toggles recording (headless terminals without the exoskeleton's handle)."""
+
+    def __init__(self):
+        self._presses = 0
+        self._lock = threading.Lock()
+        threading.Thread(target=self._read, daemon=True, name="keyboard-trigger").start()
+
+    def _read(self) -> None:
+        for _ in sys.stdin:
+            with self._lock:
+                self._presses += 1
+
+    def pressed(self) -> bool:
+        with self._lock:
+            hit, self._presses = self._presses > 0, max(self._presses - 1, 0)
+        return hit
+
+
+class Recorder:
+    _shift = np.zeros(7)
+
+    def __init__(self, cfg: RecordConfig):
+        for name, value, options in (("play", cfg.play, PLAYS), ("trigger", cfg.trigger, TRIGGERS),
+                                     ("robot", cfg.robot, ROBOTS), ("camera_source", cfg.camera_source, CAMERAS),
+                                     ("skin_source", cfg.skin_source, SKINS), ("exo_source", cfg.exo_source, EXOS)):
+            if value not in options:
+                raise ValueError(f"record: {name} must be one of {sorted(options)}, got {value!r}")
+        if cfg.episodes < 1:
+            raise ValueError(f"record: episodes must be >= 1, got {cfg.episodes}")
+        self.cfg = cfg
+        task = cfg.task
+        if cfg.episode_seconds > 0:
+            task = {**_as_dict(task), "episode_seconds": cfg.episode_seconds}
+        self.period_ns = int(1e9 / cfg.controller.control_hz)
+        self.pacer = Pacer(self.period_ns)
+        self.robot = ROBOTS[cfg.robot](task, cfg.camera, cfg.controller)
+        self.camera = CAMERAS[cfg.camera_source](self.robot, cfg.camera.fps, replay=cfg.replay, topics=cfg.topics)
+        self.skin = SKINS[cfg.skin_source](cfg.skin, self.pacer.to_session, seed=cfg.seed)
+        self.exo = EXOS[cfg.exo_source](cfg.exo, self.pacer.to_session)
+        self.keyboard = KeyboardTrigger() if cfg.trigger == "keyboard" else None
+        self.raw = Path(cfg.raw)
+        self.time_limit_ns = int(self.robot.env.task_cfg.episode_seconds * 1e9)
+
+    # ── one control tick ─────────────────────────────────────────────────────────────────────────────
+    def _tick(self, t0: int, writer: SessionWriter | None, policy, obs: dict, q_op: np.ndarray,
+              trigger: bool | None) -> tuple[dict, np.ndarray]:
+        """Advance the session by one period starting at session time ``t0``; returns (obs, leader pose)."""
+        started = self.pacer.tick_started(t0)
+        q = np.asarray(obs["q"], float)
+        if policy is not None:  # the simulated operator moves the leader toward what the expert/random play wants
+            dq = np.asarray(policy(obs), float)
+            band = self.cfg.operator_band_rad
+            q_op = np.clip(q_op + dq * self.period_ns / 1e9, q - band, q + band)
+        # The leader's joints read in (-pi, pi]: show teleop the robot's continuous joints in that range
+        # (a fixed 2*pi shift per episode; the command is a velocity, so it is the same either way).
+        self.exo.pose(q_op - self._shift, trigger)
+        cmd = self.exo.command(q - self._shift, time.monotonic_ns())
+        applied = self.robot.set_command(cmd.velocity)
+        if writer is not None:
+            writer.write_action(t0, applied)
+        self._advance(t0, writer)
+        self.robot.end_control_step()
+        obs = self.robot.observe()
+        if writer is not None:
+            for t, qe, trig in self.exo.drain():
+                writer.write_exo(t, qe, trig)
+            for t, f, st in self.skin.drain():
+                writer.write_tactile(t, f, st)
+        else:
+            self.exo.drain()
+            self.skin.drain()
+        self.pacer.tick_done(started)
+        self._last_cmd = cmd
+        return obs, q_op
+
+    def _advance(self, t0: int, writer: SessionWriter | None) -> None:
+        """Physics to the end of the tick, stopping at each joint-sample and camera instant."""
+        t_end = t0 + self.period_ns
+        j_period = int(1e9 / self.cfg.joints_hz)
+        cam_ns = 1e9 / self.camera.fps
+        t = self.robot.time_ns
+        while t < t_end:
+            next_j = (t // j_period + 1) * j_period
+            k = int(np.floor(t / cam_ns)) + 1
+            next_c = int(np.ceil(k * cam_ns / MS)) * MS  # camera instants fall on whole physics steps
+            stop = min(next_j, next_c, t_end)
+            self.pacer.wait_until(stop)
+            self.robot.advance_ns(stop - t)
+            t = self.robot.time_ns
+            self.skin.feed(t, self.robot.pad_forces)
+            if writer is None:
+                continue
+            if t % j_period == 0:
+                o = self.robot.observe()
+                writer.write_joints(t, o["q"], o["dq"], o["tau"])
+            if t == next_c:
+                rgb, depth = self.camera.frame(t)
+                writer.write_rgb(t, rgb)
+                writer.write_depth(t, depth)
+
+    # ── one episode ──────────────────────────────────────────────────────────────────────────────────
+    def episode(self, index: int, play: str, bar) -> EpisodeResult | None:
+        cfg = self.cfg
+        seed = cfg.seed + index
+        obs = self.robot.reset(seed)
+        policy = self.robot.policy(play)
+        self.skin.wait_ready()
+        self.pacer.start(self.robot.time_ns)
+        t = self.robot.time_ns
+        q_op = np.asarray(obs["q"], float).copy()
+        self._shift = _continuous_shift(q_op)
+        # Pair the leader with the robot's reset pose (the operator holds it there) until teleop engages.
+        deadline = t + int(cfg.engage_timeout_s * 1e9)
+        while self.exo.state != "engaged" or t < 4 * self.period_ns:
+            obs, q_op = self._tick(t, None, None, obs, q_op, False)
+            t += self.period_ns
+            if t > deadline:
+                raise RuntimeError(f"teleoperation did not engage within {cfg.engage_timeout_s} s "
+                                   f"(state {self.exo.state}: {self._last_cmd.reason})")
+        self.exo.trigger_events()
+        # Start: the operator presses the trigger (or auto / Enter).
+        press_ticks = max(1, int(cfg.trigger_press_s * 1e9 / self.period_ns))
+        recording_since = None
+        pressing = 0
+        while recording_since is None:
+            if cfg.trigger == "exo":
+                pressing = pressing + 1
+            pressed = pressing > 0 and pressing <= press_ticks
+            obs, q_op = self._tick(t, None, None, obs, q_op, pressed if cfg.trigger == "exo" else False)
+            t += self.period_ns
+            events = self.exo.trigger_events()
+            if cfg.trigger == "auto" or (cfg.trigger == "exo" and any(e.kind == "start" for e in events)) \
+                    or (cfg.trigger == "keyboard" and self.keyboard.pressed()):
+                recording_since = t
+            if t > deadline + int(5e9):
+                raise RuntimeError("recording did not start: no trigger press seen")
+        path = next_episode_path(self.raw)
+        info = EpisodeInfo(task=self.robot.task_name, play=play, operator=cfg.operator, notes=cfg.notes,
+                           source=f"sim/{cfg.camera_source}", seed=seed,
+                           extra={"skin": cfg.skin_source, "exo": cfg.exo_source, "trigger": cfg.trigger})
+        writer = SessionWriter(path, info, cfg.topics, color_format=cfg.color_format, jpeg_quality=cfg.jpeg_quality)
+        writer.write_camera_info(t, self.camera.K, *self.camera.size)
+        writer.write_static_tf(t, self.camera.T_base_camera)
+        self.pacer.stats = type(self.pacer.stats)(self.period_ns)
+        success_at = None
+        release_at = None
+        stop_requested = False
+        try:
+            while True:
+                elapsed = t - recording_since
+                if self.robot.succeeded and success_at is None:
+                    success_at = t
+                done = (t >= self.time_limit_ns or (success_at is not None and play == "expert"
+                                                    and t - success_at >= cfg.stop_after_success_s * 1e9))
+                pressed = None
+                if cfg.trigger == "exo":
+                    if elapsed < press_ticks * self.period_ns:
+                        pressed = True  # still holding the start press
+                    elif done and release_at is None:
+                        release_at = t
+                    if release_at is not None:
+                        pressed = t - release_at < press_ticks * self.period_ns
+                    else:
+                        pressed = pressed or False
+                obs, q_op = self._tick(t, writer, policy, obs, q_op, pressed)
+                t += self.period_ns
+                bar.update(1)
+                events = self.exo.trigger_events()
+                if cfg.trigger == "exo":
+                    stop_requested = stop_requested or any(e.kind == "stop" for e in events)
+                elif cfg.trigger == "keyboard":
+                    stop_requested = stop_requested or self.keyboard.pressed() or done
+                else:
+                    stop_requested = done
+                if stop_requested:
+                    break
+                if t > self.time_limit_ns + int(5e9):
+                    raise RuntimeError("recording did not stop: no trigger release seen")
+        except BaseException:
+            writer.abort()
+            raise
+        ticks = self.pacer.stats.summary()
+        writer.close(success=self.robot.succeeded, notes=cfg.notes, **{f"tick_{k}": v for k, v in ticks.items()})
+        return EpisodeResult(str(path), self.robot.task_name, play, seed, self.robot.succeeded,
+                             (t - recording_since) / 1e9, writer.counts, ticks)
+
+    def run(self) -> list[EpisodeResult]:
+        out = []
+        plays = ["expert", "random"] if self.cfg.play == "mixed" else [self.cfg.play]
+        total = int(self.cfg.episodes * self.time_limit_ns / self.period_ns)
+        with tqdm(total=total, desc=f"record {self.robot.task_name}", unit="tick",
+                  disable=not self.cfg.progress) as bar:
+            for i in range(self.cfg.episodes):
+                play = plays[i % len(plays)]
+                bar.set_postfix_str(f"episode {i + 1}/{self.cfg.episodes} ({play})")
+                res = self.episode(i, play, bar)
+                out.append(res)
+                log.info("episode %d (%s, seed %d): %s, %.1f s, success=%s, dropped ticks %d", i, play, res.seed,
+                         res.path, res.seconds, res.success, res.ticks["dropped_ticks"])
+        return out
+
+    def close(self) -> None:
+        for part in (self.exo, self.skin, self.camera, self.robot):
+            try:
+                part.close()
+            except Exception as exc:  # noqa: BLE001 - closing must go on for the others
+                log.warning("closing %s: %s", type(part).__name__, exc)
+
+
+def _continuous_shift(q: np.ndarray) -> np.ndarray:
+    """Multiples of 2*pi that bring the continuous joints of ``q`` into (-pi, pi]."""
+    from tactic_data.robot import gen3
+
+    cont = np.asarray(gen3.CONTINUOUS, bool)
+    return np.where(cont, 2 * np.pi * np.round(q / (2 * np.pi)), 0.0)
+
+
+def _as_dict(task) -> dict:
+    from dataclasses import asdict, is_dataclass
+
+    if is_dataclass(task):
+        return asdict(task)
+    return dict(task)

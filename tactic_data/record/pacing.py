@@ -1,0 +1,63 @@
+"""Real-time pacing of the simulated session: sim time follows the wall clock, and late ticks are counted."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+
+@dataclass
+class TickStats:
+    period_ns: int
+    ticks: int = 0
+    dropped: int = 0  # ticks that started more than one period after their deadline
+    lateness_ns: list[int] = field(default_factory=list)  # start of each tick minus its deadline
+    work_ns: list[int] = field(default_factory=list)  # time each tick's work took
+
+    def summary(self) -> dict:
+        late = np.asarray(self.lateness_ns or [0]) / 1e6
+        work = np.asarray(self.work_ns or [0]) / 1e6
+        return {"ticks": self.ticks, "dropped_ticks": self.dropped,
+                "lateness_max_ms": round(float(late.max()), 3), "lateness_p99_ms": round(float(np.percentile(late, 99)), 3),
+                "tick_work_p50_ms": round(float(np.percentile(work, 50)), 3),
+                "tick_work_p99_ms": round(float(np.percentile(work, 99)), 3),
+                "tick_work_max_ms": round(float(work.max()), 3)}
+
+
+class Pacer:
+    """Maps session time (ns since ``start``) to the wall clock and sleeps until a session instant is due."""
+
+    def __init__(self, period_ns: int):
+        self.period_ns = period_ns
+        self.wall0 = time.monotonic_ns()
+        self.session0 = 0
+        self.stats = TickStats(period_ns)
+
+    def start(self, session_ns: int) -> None:
+        """Session instant ``session_ns`` is now."""
+        self.wall0, self.session0 = time.monotonic_ns(), session_ns
+        self.stats = TickStats(self.period_ns)
+
+    def to_session(self, wall_ns: int) -> int:
+        return self.session0 + (wall_ns - self.wall0)
+
+    def now(self) -> int:
+        return self.to_session(time.monotonic_ns())
+
+    def wait_until(self, session_ns: int) -> None:
+        delay = session_ns - self.now()
+        if delay > 0:
+            time.sleep(delay / 1e9)
+
+    def tick_started(self, deadline_ns: int) -> int:
+        late = self.now() - deadline_ns
+        self.stats.ticks += 1
+        self.stats.lateness_ns.append(max(late, 0))
+        if late > self.period_ns:
+            self.stats.dropped += 1
+        return time.monotonic_ns()
+
+    def tick_done(self, started_wall_ns: int) -> None:
+        self.stats.work_ns.append(time.monotonic_ns() - started_wall_ns)

@@ -1,0 +1,255 @@
+"""The recorder's sources, one registry per role: robot, camera, skin, exoskeleton.
+
+Each is chosen by name in the record config (``robot=sim``, ``camera_source=sim|replay``,
+``skin_source=udp|direct``, ``exo_source=emulator``); a hardware backend is one more registry entry with
+the same methods. Every sample a source returns is stamped on the session clock (ns).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+
+from tactic_data.raw import TopicMap, read_session
+
+
+# ── robot ──────────────────────────────────────────────────────────────────────────────────────────────────
+class SimRobot:
+    """The MuJoCo arm and scene of a task; the session clock is simulation time."""
+
+    def __init__(self, task, camera, controller):
+        from tactic_data.sim import TacticEnv
+
+        self.env = TacticEnv(task, camera=camera, controller=controller)
+        self.task_name = self.env.task_cfg.name
+
+    def reset(self, seed: int) -> dict:
+        obs, _ = self.env.reset(seed=seed)
+        return obs
+
+    @property
+    def time_ns(self) -> int:
+        return self.env.sim_time_ns
+
+    def policy(self, play: str) -> Callable[[dict], np.ndarray]:
+        from tactic_data.sim import make_expert, make_random_play
+
+        return make_expert(self.env) if play == "expert" else make_random_play(self.env)
+
+    def set_command(self, v) -> np.ndarray:
+        applied, _ = self.env.set_command(v)
+        return applied
+
+    def advance_ns(self, ns: int) -> None:
+        steps = int(round(ns / self.env.world.timestep_ns))
+        if steps > 0:
+            self.env.advance(steps)
+
+    def observe(self) -> dict:
+        return self.env.observe()
+
+    def end_control_step(self) -> None:
+        self.env.end_control_step()
+
+    @property
+    def succeeded(self) -> bool:
+        return bool(self.env.succeeded)
+
+    @property
+    def pad_forces(self) -> np.ndarray:
+        return self.env.world.pad_forces
+
+    def close(self) -> None:
+        self.env.close()
+
+
+ROBOTS = {"sim": SimRobot}
+
+
+# ── camera ─────────────────────────────────────────────────────────────────────────────────────────────────
+class SimCameraSource:
+    """Renders the simulator's fixed camera (colour + metric depth; segmentation skipped)."""
+
+    def __init__(self, robot: SimRobot, fps: float, **_):
+        self.robot, self.fps = robot, fps
+
+    @property
+    def K(self) -> np.ndarray:
+        return self.robot.env.K
+
+    @property
+    def T_base_camera(self) -> np.ndarray:
+        return self.robot.env.T_base_camera
+
+    @property
+    def size(self) -> tuple[int, int]:
+        c = self.robot.env.camera_cfg
+        return c.width, c.height
+
+    def frame(self, t_ns: int) -> tuple[np.ndarray, np.ndarray]:
+        f = self.robot.env.render_camera(segmentation=False)
+        return f.rgb, f.depth
+
+    def close(self) -> None:
+        pass
+
+
+class ReplayCameraSource:
+    """Colour and depth of a recorded MCAP session, replayed on the session clock (looped)."""
+
+    def __init__(self, robot, fps: float, replay: str = "", topics: TopicMap | None = None, **_):
+        if not replay:
+            raise ValueError("camera_source=replay needs replay=<path of an MCAP session>")
+        s = read_session(Path(replay), topics or TopicMap())
+        self.rgb, self.depth = s.stream("rgb"), s.stream("depth")
+        self.fps = fps
+        first = self.rgb.frame(0)
+        self._size = (first.shape[1], first.shape[0])
+        self.K = s.K if s.K is not None else np.array([[first.shape[1], 0, first.shape[1] / 2],
+                                                       [0, first.shape[1], first.shape[0] / 2], [0, 0, 1.0]])
+        self.T_base_camera = s.extrinsics if s.extrinsics is not None else np.eye(4)
+        self._t0 = int(self.rgb.stamps[0])
+        self._span = max(int(self.rgb.stamps[-1]) - self._t0, 1)
+
+    @property
+    def size(self) -> tuple[int, int]:
+        return self._size
+
+    def frame(self, t_ns: int) -> tuple[np.ndarray, np.ndarray]:
+        rel = self._t0 + (t_ns % self._span)
+        i = max(int(np.searchsorted(self.rgb.stamps, rel, side="right")) - 1, 0)
+        j = max(int(np.searchsorted(self.depth.stamps, rel, side="right")) - 1, 0)
+        return self.rgb.frame(i), self.depth.frame(j)
+
+    def close(self) -> None:
+        pass
+
+
+CAMERAS = {"sim": SimCameraSource, "replay": ReplayCameraSource}
+
+
+# ── skin ───────────────────────────────────────────────────────────────────────────────────────────────────
+class UdpSkin:
+    """The 4-board emulator on loopback, fed the simulator's pad forces, into the UDP driver (100 Hz out)."""
+
+    def __init__(self, cfg, to_session: Callable[[int], int], seed: int = 0):
+        from dataclasses import replace
+
+        from tactic_data.skin import SkinDriver, SkinEmulator, random_calibration
+
+        truth = random_calibration(cfg.emulator.seed + seed)
+        drv_cfg = replace(cfg.driver, bind_port=cfg.driver.bind_port)
+        self.driver = SkinDriver(drv_cfg, truth).start()
+        e = cfg.emulator
+        self.emulator = SkinEmulator(self.driver.address, truth, e.rate_hz, e.noise_lsb, e.battery_mv, e.seed).start()
+        self.to_session = to_session
+
+    def feed(self, t_ns: int, forces: np.ndarray) -> None:
+        self.emulator.set_forces(forces)
+
+    def drain(self) -> list[tuple[int, np.ndarray, np.ndarray]]:
+        return [(self.to_session(f.t_ns), f.forces, np.minimum(f.status, 255).astype(np.uint8))
+                for f in self.driver.drain()]
+
+    def wait_ready(self, timeout_s: float = 5.0) -> None:
+        import time
+
+        t_end = time.monotonic() + timeout_s
+        while time.monotonic() < t_end:
+            f = self.driver.latest()
+            if f is not None and np.all(np.isfinite(f.forces)):
+                self.driver.drain()
+                return
+            time.sleep(0.02)
+        raise RuntimeError(f"skin driver produced no valid frame within {timeout_s} s (state: {self.driver.state()})")
+
+    def close(self) -> None:
+        self.emulator.stop()
+        self.driver.stop()
+
+
+class DirectSkin:
+    """The simulator's pad forces sampled at 100 Hz on the session clock (no UDP, no filtering)."""
+
+    def __init__(self, cfg, to_session: Callable[[int], int], seed: int = 0, rate_hz: float = 100.0):
+        self.period = int(1e9 / rate_hz)
+        self._next = None
+        self._out: list = []
+
+    def feed(self, t_ns: int, forces: np.ndarray) -> None:
+        if self._next is None:
+            self._next = t_ns
+        if t_ns >= self._next:
+            self._out.append((t_ns, np.asarray(forces, float).copy(), np.zeros(len(forces), np.uint8)))
+            self._next += self.period * max(1, (t_ns - self._next) // self.period + 1)
+
+    def drain(self) -> list:
+        out, self._out = self._out, []
+        return out
+
+    def wait_ready(self, timeout_s: float = 5.0) -> None:
+        self._next = None
+
+    def close(self) -> None:
+        pass
+
+
+SKINS = {"udp": UdpSkin, "direct": DirectSkin}
+
+
+# ── exoskeleton ───────────────────────────────────────────────────────────────────────────────────────────
+class EmulatedExo:
+    """The leader arm's servos emulated on a pty, read by the real bus/teleop code (exoskeleton.LeaderArm).
+
+    The simulated operator poses the leader (robot joint angles -> servo angles through the calibration)
+    and works the trigger; what teleoperation sends the robot is what the hardware path would send.
+    """
+
+    def __init__(self, cfg, to_session: Callable[[int], int]):
+        from dataclasses import replace
+
+        from exoskeleton import ExoCalibration
+        from exoskeleton.emulator import EmulatorProcess
+        from exoskeleton.leader import LeaderArm
+        from tactic_data.exo_stage import gen3_limits
+
+        # The servos in their own process, as real servos are off the recorder's GIL.
+        self.emulator = EmulatorProcess(angles=[0.3] * 7 + [0.0]).start()
+        # The emulated leader's servos read 0.3 rad per joint at the robot's zero pose (any offsets do).
+        self.calibration = ExoCalibration.from_posture(0.3 * np.ones(7), 0.0, np.zeros(7), cfg.joint_directions,
+                                                       cfg.joint_scales)
+        exo_cfg = replace(cfg, bus=replace(cfg.bus, port=self.emulator.port))
+        self.arm = LeaderArm(exo_cfg, gen3_limits(), self.calibration).start()
+        self.to_session = to_session
+        self._press_rad = cfg.trigger.press_rad * cfg.trigger.direction
+        self._trigger = 0.0
+        self._pose = np.zeros(7)
+
+    def pose(self, q_robot: np.ndarray, trigger_pressed: bool | None = None) -> None:
+        if trigger_pressed is not None:
+            self._trigger = 1.5 * self._press_rad if trigger_pressed else 0.0
+        self._pose = np.asarray(q_robot, float)
+        self.emulator.command({"angles": [*map(float, self.calibration.to_exo(self._pose)), float(self._trigger)]})
+
+    def command(self, q_robot, wall_ns: int):
+        return self.arm.command(q_robot, wall_ns)
+
+    def drain(self) -> list[tuple[int, np.ndarray, float]]:
+        return [(self.to_session(s.t_ns), self.calibration.to_robot(s.joints),
+                 float(s.trigger - self.calibration.trigger_zero_rad)) for s in self.arm.drain()]
+
+    def trigger_events(self):
+        return self.arm.trigger_events()
+
+    @property
+    def state(self) -> str:
+        return self.arm.teleop.state
+
+    def close(self) -> None:
+        self.arm.stop()
+        self.emulator.stop()
+
+
+EXOS = {"emulator": EmulatedExo}
