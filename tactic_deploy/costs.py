@@ -80,6 +80,7 @@ class SelfCollisionCost(CostTerm):
         from tactic_train.selfcoll import load_selfcoll
 
         self.model = load_selfcoll(self.section.checkpoint or None).to(device=device, dtype=dtype).eval()
+        self.model.requires_grad_(False)
         self.margin = float(self.section.margin)
 
     def evaluate(self, rollout, ctx):
@@ -93,6 +94,11 @@ class EEPoseCost(CostTerm):
 
     name = "ee_pose"
 
+    def __init__(self, costs, dtype, device):
+        self.section = costs.ee_pose
+        self.weight = 1.0  # the two weights live inside c
+        self.dtype, self.device = dtype, device
+
     def evaluate(self, rollout, ctx):
         s = self.section
         goal = ctx.goal
@@ -102,13 +108,7 @@ class EEPoseCost(CostTerm):
         if goal.rotation is not None:
             trace = (rollout.tool_pose[..., :3, :3] * goal.rotation).sum((-1, -2))  # tr(R_gᵀ R)
             c = c + s.w_orientation * (6.0 - 2.0 * trace).clamp_min(0) / s.sigma_R**2  # ‖I − R_gᵀR‖_F²
-        # The weights live inside c (two of them), so the term's own weight is 1.
         return TermCost(per_step=c)
-
-    def __init__(self, costs, dtype, device):
-        self.section = costs.ee_pose
-        self.weight = 1.0
-        self.dtype, self.device = dtype, device
 
 
 @COSTS.register("effort")

@@ -4,13 +4,14 @@ from __future__ import annotations
 
 import json
 import logging
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 from omegaconf import MISSING
 
+import tactic_data.sim.config  # noqa: F401  (registers the task group's schemas with Hydra)
 from tactic_data.stage import hydra_stage
 from tactic_deploy.config import ControllerConfig, MPPIConfig
 
@@ -21,33 +22,22 @@ log = logging.getLogger(__name__)
 class DeployConfig:
     mppi: MPPIConfig = MISSING  # planner group option (conf/mppi)
     controller: ControllerConfig = MISSING  # controller group option (conf/controller)
-    task: str = "maze"  # simulator task: maze, side_rollover, limb_repositioning
-    task_overrides: dict[str, Any] = field(default_factory=dict)  # fields of the task config (e.g. wall_height)
+    task: Any = MISSING  # simulator task group option (conf/task): maze, side_rollover, limb_repositioning
     backend: str = "sim"  # arm backend; only the simulator exists so far
     mode: str = "lockstep"  # lockstep (reproducible) or realtime (the simulator runs while the planner thinks)
     deadline_ms: float = 50.0  # realtime: a plan later than this is dropped and the arm holds
     episodes: int = 1  # episodes to run (episode i uses seed + i)
     seed: int = 0  # first episode seed
-    episode_seconds: float = 0.0  # time limit per episode (0 = the task's own)
     orientation: bool = True  # track the goal orientation as well as the position
-    rrd: str = "deploy_${task}.rrd"  # rerun recording ("" for none)
+    rrd: str = "deploy_${task.name}.rrd"  # rerun recording ("" for none)
     rrd_paths: int = 16  # sampled tool paths drawn per replan
-    summary: str = "deploy_${task}.json"  # JSON summary ("" for none)
+    summary: str = "deploy_${task.name}.json"  # JSON summary ("" for none)
 
 
 def make_env(cfg: DeployConfig):
-    import gymnasium as gym
+    from tactic_data.sim import TacticEnv, task_config
 
-    import tactic_data.sim  # noqa: F401  (registers the environments)
-    from tactic_data.sim import ENV_IDS
-
-    ids = {task: env_id for env_id, task in ENV_IDS.items()}
-    if cfg.task not in ids:
-        raise ValueError(f"unknown task {cfg.task!r}; known: {sorted(ids)}")
-    overrides = dict(cfg.task_overrides)
-    if cfg.episode_seconds > 0:
-        overrides["episode_seconds"] = cfg.episode_seconds
-    return gym.make(ids[cfg.task], task=overrides).unwrapped
+    return TacticEnv(task_config(cfg.task))
 
 
 def run_episodes(cfg: DeployConfig, env=None, goal_fn=None, on_step=None, progress: bool = True) -> dict:
@@ -67,7 +57,7 @@ def run_episodes(cfg: DeployConfig, env=None, goal_fn=None, on_step=None, progre
                    f_safe=env.task_cfg.f_safe)
     episodes = []
     try:
-        for i in tqdm(range(cfg.episodes), desc=f"deploy {cfg.controller.name} on {cfg.task}", disable=not progress):
+        for i in tqdm(range(cfg.episodes), desc=f"deploy {cfg.controller.name} on {env.task.name}", disable=not progress):
             ep = loop.run(cfg.seed + i, episode=i, goal_fn=goal_fn, on_step=on_step)
             episodes.append(ep.summary())
             log.info("episode %d: %s", i, episodes[-1])
@@ -76,13 +66,13 @@ def run_episodes(cfg: DeployConfig, env=None, goal_fn=None, on_step=None, progre
             rec.flush()
     lat = np.concatenate([[0.0]] + [[e["planning_latency_ms"]["p50"]] for e in episodes])
     summary = {
-        "controller": cfg.controller.name, "task": cfg.task, "mode": cfg.mode, "episodes": len(episodes),
+        "controller": cfg.controller.name, "task": env.task.name, "mode": cfg.mode, "episodes": len(episodes),
         "success_rate": float(np.mean([e["success"] for e in episodes])) if episodes else 0.0,
         "violations": int(sum(e["violations"] for e in episodes)),
         "max_force_n": max((e["max_force_n"] for e in episodes), default=0.0),
         "planning_latency_p50_ms_median": float(np.median(lat[1:])) if episodes else 0.0,
-        "per_episode": episodes, "rrd": cfg.rrd, "config": {"mppi": asdict(cfg.mppi), "controller": asdict(cfg.controller),
-                                                           "task_overrides": dict(cfg.task_overrides)},
+        "per_episode": episodes, "rrd": cfg.rrd,
+        "config": {"mppi": asdict(cfg.mppi), "controller": asdict(cfg.controller), "task": asdict(env.task_cfg)},
     }
     if cfg.summary:
         Path(cfg.summary).parent.mkdir(parents=True, exist_ok=True)
