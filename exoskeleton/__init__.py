@@ -15,11 +15,12 @@ Imports nothing from tactic_data / tactic_train / tactic_deploy: the follower ro
 from exoskeleton.bus import BusCounters, ExoBus, ExoBusError, ExoReadError, ExoSample
 from exoskeleton.calibration import CalibrationError, ExoCalibration, JointCalibration
 from exoskeleton.config import ExoBusConfig, ExoConfig, TeleopConfig, TriggerConfig
+from exoskeleton.leader import LeaderArm
 from exoskeleton.stream import ExoStream, StreamHealth
 from exoskeleton.teleop import ENGAGED, HOLD, PAIRING, REFUSED, Command, RobotLimits, TeleopEvent, Teleoperator
 from exoskeleton.trigger import Trigger, TriggerEvent
 
 __all__ = ["BusCounters", "CalibrationError", "Command", "ENGAGED", "ExoBus", "ExoBusConfig", "ExoBusError",
-           "ExoCalibration", "ExoConfig", "ExoReadError", "ExoSample", "ExoStream", "HOLD", "JointCalibration",
+           "ExoCalibration", "ExoConfig", "ExoReadError", "ExoSample", "ExoStream", "HOLD", "JointCalibration", "LeaderArm",
            "PAIRING", "REFUSED", "RobotLimits", "StreamHealth", "TeleopConfig", "TeleopEvent", "Teleoperator",
            "Trigger", "TriggerConfig", "TriggerEvent"]

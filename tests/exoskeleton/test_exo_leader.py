@@ -1,0 +1,34 @@
+"""LeaderArm: the composed object a recorder uses (emulator on a pty, background reads, trigger, 40 Hz commands)."""
+
+import time
+
+import numpy as np
+
+from exoskeleton import ENGAGED, ExoBusConfig, ExoCalibration, ExoConfig, LeaderArm, RobotLimits
+
+LIMITS = RobotLimits(np.full(7, -3.0), np.full(7, 3.0), np.full(7, 1.3))
+
+
+def wait_for(cond, timeout=5.0):
+    deadline = time.monotonic() + timeout
+    while not cond() and time.monotonic() < deadline:
+        time.sleep(0.005)
+    return cond()
+
+
+def test_leader_arm_streams_commands_and_trigger_events(emulator):
+    cal = ExoCalibration.from_posture([0.0] * 7, 0.0, [0.0] * 7, [1] * 7, [1.0] * 7)
+    q_op = np.array([0.1, -0.2, 0.3, 0.4, -0.1, 0.2, 0.0])
+    emulator.set_angles([*cal.to_exo(q_op), 0.0])
+    events = []
+    with LeaderArm(ExoConfig(bus=ExoBusConfig(port=emulator.port)), LIMITS, cal, notify=events.append) as arm:
+        assert wait_for(lambda: arm.health().samples >= 10)
+        cmd = arm.command(q_op, time.monotonic_ns())
+        assert cmd.state == ENGAGED and events[-1].kind == "engaged"
+        emulator.set_angles([*cal.to_exo(q_op), 0.5])  # press the trigger ...
+        assert wait_for(lambda: arm.recording)
+        emulator.set_angles([*cal.to_exo(q_op), 0.0])  # ... and release it
+        time.sleep(0.05)
+        samples = arm.drain()
+        assert len(samples) >= 10 and all(b.t_ns > a.t_ns for a, b in zip(samples, samples[1:]))
+        assert [e.kind for e in arm.trigger_events()] == ["start"] and arm.recording
