@@ -5,7 +5,7 @@ STAMP := $(VENV)/.installed
 export MUJOCO_GL ?= egl
 export PYOPENGL_PLATFORM ?= egl
 
-.PHONY: demo test test-fast setup clean
+.PHONY: demo test test-fast setup s3-server clean
 
 $(STAMP): pyproject.toml setup.py constraints.txt scripts/bootstrap.sh
 	./scripts/bootstrap.sh
@@ -15,8 +15,13 @@ setup: $(STAMP)
 demo: $(STAMP)
 	$(VENV)/bin/tactic demo
 
-test: $(STAMP)
+test: $(STAMP) s3-server
 	$(VENV)/bin/python -m pytest -q
+
+# The S3 push/pull tests serve a real S3-compatible server (SeaweedFS) on loopback; its binary is built once
+# with Go and cached outside the repo (~/.cache/tactic/weed).
+s3-server:
+	@./scripts/seaweedfs.sh >/dev/null
 
 # Local loop: everything but the slow end-to-end tests.
 test-fast: $(STAMP)
