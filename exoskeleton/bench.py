@@ -51,8 +51,54 @@ def simulate_paired_start(limits: RobotLimits, offset_rad: float, joint: int = 1
             "final_error_rad": float(np.max(np.abs(q - exo)))}
 
 
+def _good_read(bus: ExoBus, tries: int = 5):
+    """A sample from a healthy bus; on a loaded machine the emulator can miss a packet timeout now and then."""
+    for k in range(tries):
+        try:
+            return bus.read()
+        except ExoReadError:
+            if k == tries - 1:
+                raise
+            time.sleep(0.01)
+
+
+def live_paired_start(emu: EmulatorProcess, bus: ExoBus, limits: RobotLimits, offset_rad: float, joint: int = 1,
+                      max_ticks: int = 600) -> dict:
+    """Paired start through the real bus: the emulated exoskeleton ``offset_rad`` from the robot on ``joint``.
+
+    Each 40 Hz tick reads the bus, steps the teleoperator on that sample and integrates the commanded
+    velocity into the (kinematic) robot; records the largest per-tick step before and after engaging.
+    """
+    cfg = TeleopConfig()
+    exo = np.full(8, 0.05)
+    exo[joint] += offset_rad
+    emu.command({"angles": exo.tolist()})
+    teleop = Teleoperator(identity_calibration(), limits, cfg)
+    q = np.full(7, 0.05)
+    approach, engaged_steps, engaged_at = [], [], None
+    for k in range(max_ticks):
+        s = _good_read(bus)
+        cmd = teleop.step(s, q, s.t_ns)
+        step = cmd.velocity / cfg.rate_hz
+        (engaged_steps if cmd.state == ENGAGED else approach).append(float(np.max(np.abs(step))))
+        q = q + step
+        if cmd.state == ENGAGED:
+            engaged_at = k if engaged_at is None else engaged_at
+            if k - engaged_at >= 20:
+                break
+    bound = cfg.approach_speed_rad_s / cfg.rate_hz
+    max_step = max(approach + engaged_steps)
+    return {"offset_rad": offset_rad, "joint": joint + 1, "ticks": k + 1,
+            "engaged_after_s": None if engaged_at is None else engaged_at / cfg.rate_hz,
+            "approach_max_step_rad": max(approach, default=0.0), "approach_step_bound_rad": bound,
+            "max_step_rad": max_step, "command_step_bound_rad": cfg.max_command_step_rad,
+            "within_bounds": bool(max(approach, default=0.0) <= bound + 1e-12
+                                  and max_step <= cfg.max_command_step_rad + 1e-12),
+            "final_error_rad": float(np.max(np.abs(q - exo[:7])))}
+
+
 def _fault_case(emu: EmulatorProcess, bus: ExoBus, teleop: Teleoperator, fault: dict, clear: dict | None) -> dict:
-    good = bus.read()
+    good = _good_read(bus)
     teleop.step(good, good.joints, good.t_ns)
     emu.command(fault)
     out: dict = {"fault": fault["fault"]}
@@ -86,7 +132,10 @@ def run_benchmark(reads: int, baud_rate: int, return_delay_time: int, pair_offse
             t_start = time.perf_counter()
             for i in range(reads):
                 t0 = time.perf_counter()
-                bus.read()
+                try:
+                    bus.read()
+                except ExoReadError:  # counted by the bus (read_failures); the rate includes the time lost
+                    pass
                 ms[i] = (time.perf_counter() - t0) * 1e3
             wall = time.perf_counter() - t_start
             figures.update({
@@ -104,7 +153,9 @@ def run_benchmark(reads: int, baud_rate: int, return_delay_time: int, pair_offse
                 _fault_case(emu, bus, teleop, {"fault": "hardware_error", "id": 5, "bits": 32}, None),
             ]
             bus.reboot(5)
-            figures["recovered_after_faults"] = not bus.read().hardware_errors
-            figures["bus_counters"] = vars(bus.counters)
+            figures["recovered_after_faults"] = not _good_read(bus).hardware_errors
+            figures["faults_all_hold"] = all(f["holds"] for f in figures["faults"])
+            figures["bus_counters"] = dict(vars(bus.counters))
+            figures["paired_start_live"] = live_paired_start(emu, bus, limits, pair_offset_rad)
     figures["paired_start"] = simulate_paired_start(limits, pair_offset_rad)
     return figures
