@@ -115,3 +115,15 @@ def test_stream_reads_in_background_and_surfaces_failures(emulator):
         while stream.health().consecutive_failures and time.monotonic() < deadline + 10:
             time.sleep(0.01)
         assert stream.latest().t_ns > last.t_ns
+
+
+def test_paired_start_through_the_bus_half_a_radian_away_stays_within_the_step_bounds():
+    from exoskeleton.bench import live_paired_start
+    from exoskeleton.emulator import EmulatorProcess
+
+    with EmulatorProcess(angles=[0.0] * 8) as emu, ExoBus(ExoBusConfig(port=emu.port)) as bus:
+        out = live_paired_start(emu, bus, LIMITS, 0.5, joint=3)
+    cfg = TeleopConfig()
+    assert out["approach_max_step_rad"] <= cfg.approach_speed_rad_s / cfg.rate_hz + 1e-12
+    assert out["max_step_rad"] <= cfg.max_command_step_rad + 1e-12 and out["within_bounds"]
+    assert out["engaged_after_s"] is not None and out["final_error_rad"] < 0.01
