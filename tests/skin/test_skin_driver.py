@@ -23,11 +23,13 @@ class Feed:
         self.seq = [0] * 4
         self.rng = np.random.default_rng(0)
 
-    def packet(self, board, forces=None, noise=2.0, seq=None, battery=4000, raw=None):
+    def packet(self, board, forces=None, noise=2.0, seq=None, battery=4000, raw=None, stuck=None):
         b = BOARDS[board]
         if raw is None:
             f = np.zeros(22) if forces is None else np.asarray(forces, float)
             raw = np.clip(np.rint(CAL.raw(f)[list(b.pads)] + noise * self.rng.standard_normal(b.channels)), 0, 4095)
+        for ch, value in (stuck or {}).items():
+            raw[ch] = value
         s = self.seq[board] if seq is None else seq
         if seq is None:
             self.seq[board] += 1
@@ -172,3 +174,55 @@ def test_missing_calibration_is_a_clear_error():
         SkinDriver(SkinDriverConfig())
     with pytest.raises(ValueError, match="gain must be finite"):
         SkinCalibration(np.zeros(22), np.zeros(22))
+
+
+FAULT_FLAGS = {  # fault -> (flag, pads that must show it)
+    "packet_loss": (PadStatus.PACKET_LOSS, BOARDS[1].pads),
+    "reordering": (PadStatus.REORDERED, BOARDS[2].pads),
+    "duplicates": (PadStatus.DUPLICATE, BOARDS[0].pads),
+    "dead_board": (PadStatus.DISCONNECTED, BOARDS[3].pads),
+    "stuck_channel": (PadStatus.INACTIVE, (BOARDS[2].pads[1],)),
+    "low_battery": (PadStatus.LOW_BATTERY, BOARDS[1].pads),
+    "garbage": (PadStatus.CORRUPT, BOARDS[0].pads),
+}
+
+
+@pytest.mark.parametrize("fault", sorted(FAULT_FLAGS))
+def test_each_fault_raises_its_flag_within_100ms_of_stream_time(fault):
+    """On the driver's own (synthetic) clock, so machine load cannot blur it: the bench measures wall time."""
+    flag, pads = FAULT_FLAGS[fault]
+    feed = Feed()
+    clean = feed.run(400)[-1]
+    assert not np.any(clean.status), clean.status
+    t0, held, hit = feed.t, None, None
+    junk = np.random.default_rng(9)
+    for tick in range(int(150 / 1.25)):
+        feed.t += 1_250_000
+        every4 = tick % 4 == 0
+        for b in range(4):
+            if fault == "dead_board" and b == 3:
+                continue
+            data = feed.packet(b, battery=3300 if fault == "low_battery" and b == 1 else 4000,
+                               stuck={1: 1234} if fault == "stuck_channel" and b == 2 else None)
+            if fault == "packet_loss" and b == 1 and every4:
+                continue  # its sequence number is never sent
+            if fault == "reordering" and b == 2 and every4:
+                held = data  # goes out after the next packet
+                continue
+            feed.drv.ingest(data, ADDR[b], feed.t)
+            if fault == "reordering" and b == 2 and held is not None and not every4:
+                feed.drv.ingest(held, ADDR[b], feed.t)
+                held = None
+            if fault == "duplicates" and b == 0 and every4:
+                feed.drv.ingest(data, ADDR[b], feed.t)
+            if fault == "garbage" and b == 0 and every4:
+                feed.drv.ingest(junk.bytes(int(junk.integers(1, 90))), ADDR[b], feed.t)
+        if feed.t % (10 * MS) == 0:
+            frame = feed.drv.publish(feed.t)
+            others = np.delete(frame.status, list(pads)) & int(flag)
+            assert not np.any(others), (fault, frame.status)  # the flag names the faulty board/channel only
+            if np.all(frame.status[list(pads)] & int(flag)):
+                hit = frame
+                break
+    assert hit is not None, fault
+    assert hit.t_ns - t0 <= 100 * MS, (fault, (hit.t_ns - t0) / MS)
