@@ -65,8 +65,6 @@ class KeyboardTrigger:
 
 
 class Recorder:
-    _shift = np.zeros(7)
-
     def __init__(self, cfg: RecordConfig):
         for name, value, options in (("play", cfg.play, PLAYS), ("trigger", cfg.trigger, TRIGGERS),
                                      ("robot", cfg.robot, ROBOTS), ("camera_source", cfg.camera_source, CAMERAS),
@@ -88,6 +86,8 @@ class Recorder:
         self.keyboard = KeyboardTrigger() if cfg.trigger == "keyboard" else None
         self.raw = Path(cfg.raw)
         self.time_limit_ns = int(self.robot.env.task_cfg.episode_seconds * 1e9)
+        self._shift = np.zeros(7)
+        self._last_stamp: dict[str, int] = {}
 
     # ── one control tick ─────────────────────────────────────────────────────────────────────────────
     def _tick(self, t0: int, writer: SessionWriter | None, policy, obs: dict, q_op: np.ndarray,
@@ -110,9 +110,10 @@ class Recorder:
         self.robot.end_control_step()
         obs = self.robot.observe()
         if writer is not None:
-            for t, qe, trig in self.exo.drain():
+            now = self.robot.time_ns
+            for t, qe, trig in self._monotonic("exo", self.exo.drain(), now):
                 writer.write_exo(t, qe, trig)
-            for t, f, st in self.skin.drain():
+            for t, f, st in self._monotonic("tactile", self.skin.drain(), now):
                 writer.write_tactile(t, f, st)
         else:
             self.exo.drain()
@@ -120,6 +121,20 @@ class Recorder:
         self.pacer.tick_done(started)
         self._last_cmd = cmd
         return obs, q_op
+
+    def _monotonic(self, role: str, samples: list, now: int) -> list:
+        """Samples stamped by their own threads, on the session clock: never after the sim's present (a
+        stall re-anchors the clock) and strictly increasing per stream."""
+        out = []
+        last = self._last_stamp.get(role, -1)
+        for s in samples:
+            t = min(int(s[0]), now)
+            if t <= last:
+                continue
+            out.append((t, *s[1:]))
+            last = t
+        self._last_stamp[role] = last
+        return out
 
     def _advance(self, t0: int, writer: SessionWriter | None) -> None:
         """Physics to the end of the tick, stopping at each joint-sample and camera instant."""
@@ -139,8 +154,7 @@ class Recorder:
             if writer is None:
                 continue
             if t % j_period == 0:
-                o = self.robot.observe()
-                writer.write_joints(t, o["q"], o["dq"], o["tau"])
+                writer.write_joints(t, *self.robot.joint_state())
             if t == next_c:
                 rgb, depth = self.camera.frame(t)
                 writer.write_rgb(t, rgb)
@@ -190,6 +204,7 @@ class Recorder:
         writer.write_camera_info(t, self.camera.K, *self.camera.size)
         writer.write_static_tf(t, self.camera.T_base_camera)
         self.pacer.stats = type(self.pacer.stats)(self.period_ns)
+        self._last_stamp = {}
         success_at = None
         release_at = None
         stop_requested = False

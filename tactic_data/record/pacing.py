@@ -52,11 +52,14 @@ class Pacer:
             time.sleep(delay / 1e9)
 
     def tick_started(self, deadline_ns: int) -> int:
+        """Count the tick; a tick more than a period late is dropped, and the clock is re-anchored so that
+        the session (sim) time is now again (wall time lost in a stall is not made up)."""
         late = self.now() - deadline_ns
         self.stats.ticks += 1
         self.stats.lateness_ns.append(max(late, 0))
         if late > self.period_ns:
             self.stats.dropped += 1
+            self.wall0 += late
         return time.monotonic_ns()
 
     def tick_done(self, started_wall_ns: int) -> None:

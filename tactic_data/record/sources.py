@@ -7,12 +7,20 @@ the same methods. Every sample a source returns is stamped on the session clock 
 
 from __future__ import annotations
 
+import logging
+import os
+import subprocess
+import sys
+import tempfile
 from pathlib import Path
 from typing import Callable
 
 import numpy as np
 
 from tactic_data.raw import TopicMap, read_session
+
+log = logging.getLogger(__name__)
+BLOCKING_READ_S = 0.002  # serial read timeout of the leader's bus (see _connect)
 
 
 # ── robot ──────────────────────────────────────────────────────────────────────────────────────────────────
@@ -49,6 +57,11 @@ class SimRobot:
 
     def observe(self) -> dict:
         return self.env.observe()
+
+    def joint_state(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(q, dq, tau) now: the joint-state sample, without the task's observation terms."""
+        w = self.env.world
+        return w.q, w.dq, w.tau
 
     def end_control_step(self) -> None:
         self.env.end_control_step()
@@ -132,22 +145,41 @@ CAMERAS = {"sim": SimCameraSource, "replay": ReplayCameraSource}
 
 # ── skin ───────────────────────────────────────────────────────────────────────────────────────────────────
 class UdpSkin:
-    """The 4-board emulator on loopback, fed the simulator's pad forces, into the UDP driver (100 Hz out)."""
+    """The 4-board emulator on loopback, fed the simulator's pad forces, into the UDP driver (100 Hz out).
+
+    The boards run in their own process (:mod:`tactic_data.record.skin_boards`; real boards are off the
+    recorder's CPU and GIL too); the forces reach them through a memory-mapped file. The driver is the
+    hardware driver, in the recorder's process.
+    """
 
     def __init__(self, cfg, to_session: Callable[[int], int], seed: int = 0):
         from dataclasses import replace
 
-        from tactic_data.skin import SkinDriver, SkinEmulator, random_calibration
+        from tactic_data.skin import N_PADS, SkinDriver, random_calibration
 
-        truth = random_calibration(cfg.emulator.seed + seed)
+        e = cfg.emulator
+        truth = random_calibration(e.seed + seed)
         drv_cfg = replace(cfg.driver, bind_port=cfg.driver.bind_port)
         self.driver = SkinDriver(drv_cfg, truth).start()
-        e = cfg.emulator
-        self.emulator = SkinEmulator(self.driver.address, truth, e.rate_hz, e.noise_lsb, e.battery_mv, e.seed).start()
+        shm = Path("/dev/shm") if Path("/dev/shm").is_dir() else None
+        fd, self._forces_path = tempfile.mkstemp(prefix="tactic-skin-", suffix=".f64", dir=shm)
+        os.close(fd)
+        self._view = np.memmap(self._forces_path, dtype=np.float64, mode="w+", shape=(N_PADS,))
+        host, port = self.driver.address[:2]
+        self._proc = subprocess.Popen(
+            [sys.executable, "-m", "tactic_data.record.skin_boards", "--forces", self._forces_path, "--host", host,
+             "--port", str(port), "--calibration-seed", str(e.seed + seed), "--rate", str(e.rate_hz),
+             "--noise", str(e.noise_lsb), "--battery", str(e.battery_mv), "--seed", str(e.seed)],
+            stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
+        line = self._proc.stdout.readline().strip()
+        if line != "ready":
+            self.close()
+            raise RuntimeError(f"skin boards process did not start (said {line!r})")
+        os.unlink(self._forces_path)  # both sides hold the mapping; nothing is left behind, even after kill -9
         self.to_session = to_session
 
     def feed(self, t_ns: int, forces: np.ndarray) -> None:
-        self.emulator.set_forces(forces)
+        self._view[:] = np.maximum(forces, 0.0)
 
     def drain(self) -> list[tuple[int, np.ndarray, np.ndarray]]:
         return [(self.to_session(f.t_ns), f.forces, np.minimum(f.status, 255).astype(np.uint8))
@@ -166,7 +198,16 @@ class UdpSkin:
         raise RuntimeError(f"skin driver produced no valid frame within {timeout_s} s (state: {self.driver.state()})")
 
     def close(self) -> None:
-        self.emulator.stop()
+        proc = getattr(self, "_proc", None)
+        if proc is not None:
+            proc.stdin.close()
+            try:
+                proc.wait(timeout=5.0)
+            except subprocess.TimeoutExpired:
+                proc.kill()
+                proc.wait(timeout=5.0)
+            proc.stdout.close()
+        Path(self._forces_path).unlink(missing_ok=True)
         self.driver.stop()
 
 
@@ -221,7 +262,9 @@ class EmulatedExo:
         self.calibration = ExoCalibration.from_posture(0.3 * np.ones(7), 0.0, np.zeros(7), cfg.joint_directions,
                                                        cfg.joint_scales)
         exo_cfg = replace(cfg, bus=replace(cfg.bus, port=self.emulator.port))
-        self.arm = LeaderArm(exo_cfg, gen3_limits(), self.calibration).start()
+        self.arm = LeaderArm(exo_cfg, gen3_limits(), self.calibration)
+        _connect(self.arm.bus)
+        self.arm.stream.start()  # what LeaderArm.start does, with the bus connected as above
         self.to_session = to_session
         self._press_rad = cfg.trigger.press_rad * cfg.trigger.direction
         self._trigger = 0.0
@@ -250,6 +293,27 @@ class EmulatedExo:
     def close(self) -> None:
         self.arm.stop()
         self.emulator.stop()
+
+
+def _connect(bus, attempts: int = 3) -> None:
+    """Connect the leader's bus (a few tries: on a loaded machine the servos' process can miss a reply
+    during configuration) and make its reads block instead of spin.
+
+    dynamixel_sdk opens the port with a zero read timeout and polls it until the status packet is in,
+    which holds the GIL for the whole reply time and starves the control loop; a short blocking read
+    waits in select() with the GIL released and leaves the SDK's own packet timeout in charge.
+    """
+    from exoskeleton.bus import ExoBusError
+
+    for attempt in range(attempts):
+        try:
+            bus.connect()
+            break
+        except ExoBusError as exc:
+            if attempt == attempts - 1:
+                raise
+            log.warning("exoskeleton bus: %s; retrying", exc)
+    bus.port.ser.timeout = BLOCKING_READ_S
 
 
 EXOS = {"emulator": EmulatedExo}
