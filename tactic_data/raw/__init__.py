@@ -9,7 +9,8 @@
 
 from tactic_data.raw.episode import EpisodeInfo
 from tactic_data.raw.errors import RawSessionError
-from tactic_data.raw.reader import ImageStream, RawSession, VectorStream, list_sessions, read_session, recover
+from tactic_data.raw.reader import (ImageStream, RawSession, VectorStream, list_sessions, read_session, read_stamps,
+                                    recover)
 from tactic_data.raw.topics import TopicMap
 from tactic_data.raw.writer import SessionWriter, next_episode_path
 
@@ -24,5 +25,6 @@ __all__ = [
     "list_sessions",
     "next_episode_path",
     "read_session",
+    "read_stamps",
     "recover",
 ]

@@ -196,6 +196,25 @@ def read_session(path: str | Path, topics: TopicMap | None = None, roles: tuple[
     return session
 
 
+def read_stamps(path: str | Path, topics: TopicMap | None = None) -> dict[str, np.ndarray]:
+    """Log times (ns, sorted) of every message per role, without decoding them: cheap on a long session
+    (timing figures of a 10-minute recording without holding its images)."""
+    path = Path(path)
+    topics = topics or TopicMap()
+    by_topic = topics.roles_by_topic()
+    channels: dict[int, str] = {}
+    out: dict[str, list[int]] = {}
+    for rec, problem in _records(path):
+        if rec is None:
+            log.warning("%s: %s", path, problem)
+            break
+        if isinstance(rec, Channel):
+            channels[rec.id] = by_topic.get(rec.topic)
+        elif isinstance(rec, Message) and channels.get(rec.channel_id):
+            out.setdefault(channels[rec.channel_id], []).append(rec.log_time)
+    return {role: np.sort(np.asarray(v, np.int64)) for role, v in out.items()}
+
+
 def _fill_streams(session: RawSession, raw: dict[str, list], topics: TopicMap) -> None:
     for role, items in raw.items():
         items.sort(key=lambda it: it[0])

@@ -53,12 +53,15 @@ class RecordConfig:
 
 @dataclass
 class RecordBenchConfig:
-    seconds: float = 60.0  # length of the recorded episode (600 for the 10-minute figure)
+    seconds: float = 30.0  # length of the recorded episode, s (600 for the 10-minute figure)
     task: str = "maze"  # simulated task
     play: str = "random"  # operator: random play keeps moving for any length
-    skin_source: str = "udp"  # udp or direct
+    skin_source: str = "udp"  # udp (emulated boards -> UDP driver) or direct
+    trigger: str = "exo"  # exo: the simulated operator starts/stops on the emulated trigger; auto
     camera_fps: float = 60.0  # simulated camera rate
     width: int = 320  # camera width
     height: int = 240  # camera height
-    workdir: str = ""  # where the raw session goes ("" = a temporary directory)
+    cores: int = 2  # CPU cores the recorder and its emulators may use (sched_setaffinity; 0 = all)
+    workdir: str = ""  # where the raw session goes ("" = a temporary directory; 10 min is ~GBs)
     seed: int = 0
+    progress: bool = False  # tqdm bar (stderr)

@@ -12,6 +12,7 @@ next episode.
 
 from __future__ import annotations
 
+import gc
 import logging
 import sys
 import threading
@@ -39,10 +40,11 @@ class EpisodeResult:
     play: str
     seed: int
     success: bool
-    seconds: float
+    seconds: float  # session (simulated) time recorded
     counts: dict[str, int]
     ticks: dict
     events: list[str] = field(default_factory=list)
+    wall_seconds: float = 0.0  # wall-clock time the recording took (== seconds when it keeps real time)
 
 
 class KeyboardTrigger:
@@ -203,8 +205,11 @@ class Recorder:
         writer = SessionWriter(path, info, cfg.topics, color_format=cfg.color_format, jpeg_quality=cfg.jpeg_quality)
         writer.write_camera_info(t, self.camera.K, *self.camera.size)
         writer.write_static_tf(t, self.camera.T_base_camera)
-        self.pacer.stats = type(self.pacer.stats)(self.period_ns)
         self._last_stamp = {}
+        gc.collect()
+        gc.freeze()  # what exists now is never scanned again: shorter collector pauses while recording
+        self.pacer.stats = type(self.pacer.stats)(self.period_ns)
+        wall_start = time.monotonic()
         success_at = None
         release_at = None
         stop_requested = False
@@ -242,10 +247,12 @@ class Recorder:
         except BaseException:
             writer.abort()
             raise
+        wall = time.monotonic() - wall_start
+        gc.unfreeze()
         ticks = self.pacer.stats.summary()
         writer.close(success=self.robot.succeeded, notes=cfg.notes, **{f"tick_{k}": v for k, v in ticks.items()})
         return EpisodeResult(str(path), self.robot.task_name, play, seed, self.robot.succeeded,
-                             (t - recording_since) / 1e9, writer.counts, ticks)
+                             (t - recording_since) / 1e9, writer.counts, ticks, wall_seconds=wall)
 
     def run(self) -> list[EpisodeResult]:
         out = []

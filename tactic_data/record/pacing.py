@@ -14,16 +14,18 @@ class TickStats:
     ticks: int = 0
     dropped: int = 0  # ticks that started more than one period after their deadline
     lateness_ns: list[int] = field(default_factory=list)  # start of each tick minus its deadline
-    work_ns: list[int] = field(default_factory=list)  # time each tick's work took
+    work_ns: list[int] = field(default_factory=list)  # busy time of each tick (its wall time less its sleeps)
 
     def summary(self) -> dict:
         late = np.asarray(self.lateness_ns or [0]) / 1e6
         work = np.asarray(self.work_ns or [0]) / 1e6
-        return {"ticks": self.ticks, "dropped_ticks": self.dropped,
-                "lateness_max_ms": round(float(late.max()), 3), "lateness_p99_ms": round(float(np.percentile(late, 99)), 3),
-                "tick_work_p50_ms": round(float(np.percentile(work, 50)), 3),
-                "tick_work_p99_ms": round(float(np.percentile(work, 99)), 3),
-                "tick_work_max_ms": round(float(work.max()), 3)}
+        out = {"ticks": self.ticks, "dropped_ticks": self.dropped}
+        for name, x in (("lateness", late), ("tick_work", work)):
+            for q in (50, 90, 99, 99.9):
+                out[f"{name}_p{q:g}_ms".replace(".", "_")] = round(float(np.percentile(x, q)), 3)
+            out[f"{name}_max_ms"] = round(float(x.max()), 3)
+        out["tick_budget_p99"] = round(out["tick_work_p99_ms"] / (self.period_ns / 1e6), 3)  # share of the period
+        return out
 
 
 class Pacer:
@@ -34,6 +36,7 @@ class Pacer:
         self.wall0 = time.monotonic_ns()
         self.session0 = 0
         self.stats = TickStats(period_ns)
+        self._slept = 0  # ns slept since the current tick started
 
     def start(self, session_ns: int) -> None:
         """Session instant ``session_ns`` is now."""
@@ -49,7 +52,9 @@ class Pacer:
     def wait_until(self, session_ns: int) -> None:
         delay = session_ns - self.now()
         if delay > 0:
+            t = time.monotonic_ns()
             time.sleep(delay / 1e9)
+            self._slept += time.monotonic_ns() - t
 
     def tick_started(self, deadline_ns: int) -> int:
         """Count the tick; a tick more than a period late is dropped, and the clock is re-anchored so that
@@ -60,7 +65,8 @@ class Pacer:
         if late > self.period_ns:
             self.stats.dropped += 1
             self.wall0 += late
+        self._slept = 0
         return time.monotonic_ns()
 
     def tick_done(self, started_wall_ns: int) -> None:
-        self.stats.work_ns.append(time.monotonic_ns() - started_wall_ns)
+        self.stats.work_ns.append(time.monotonic_ns() - started_wall_ns - self._slept)

@@ -2,11 +2,9 @@
 
 from __future__ import annotations
 
-import json
 import logging
 import os
 import tempfile
-import time
 from dataclasses import replace
 from pathlib import Path
 
@@ -48,41 +46,62 @@ main = run
 
 @hydra_stage("record", RecordBenchConfig, hydra_overrides=QUIET)
 def bench(cfg: RecordBenchConfig) -> int:
-    """One long simulated episode through the full record loop; prints ticks, drops and stream rates."""
+    """One long simulated episode through the full record loop (emulated exoskeleton, UDP skin, camera):
+    ticks, dropped ticks, lateness and busy-time percentiles, real-time factor, stream rates and gaps."""
+    import resource
+
     from tactic_data.bench import emit
-    from tactic_data.raw import read_session
+    from tactic_data.raw import read_stamps
     from tactic_data.record.loop import Recorder
     from tactic_data.sim.config import CameraConfig
-    from tactic_data.skin.config import SkinConfig, SkinDriverConfig
     from tactic_data.sim.env import task_config
-    from tactic_data.sync import SyncConfig, synchronise  # noqa: F401
-    from tactic_data.dataset.frames import synchronise_session
+    from tactic_data.skin.config import SkinConfig, SkinDriverConfig
+    from tactic_data.sync import SyncConfig
+    from tactic_data.sync.report import stream_report
 
+    if cfg.seconds <= 0:
+        raise ValueError(f"seconds must be > 0, got {cfg.seconds}")
+    if cfg.cores:
+        os.sched_setaffinity(0, set(sorted(os.sched_getaffinity(0))[: cfg.cores]))  # children inherit it
     with tempfile.TemporaryDirectory(dir=cfg.workdir or None) as tmp:
         rc = RecordConfig(task=task_config(cfg.task), camera=CameraConfig(width=cfg.width, height=cfg.height,
                                                                           fps=cfg.camera_fps, segmentation=False),
                           skin=SkinConfig(driver=SkinDriverConfig(bind_port=0)), episodes=1, play=cfg.play,
                           seed=cfg.seed, episode_seconds=cfg.seconds, raw=str(Path(tmp) / "raw"),
-                          build_after=False, skin_source=cfg.skin_source, progress=False)
-        t0, cpu0 = time.perf_counter(), time.process_time()
+                          build_after=False, skin_source=cfg.skin_source, trigger=cfg.trigger, progress=cfg.progress)
         rec = Recorder(rc)
         try:
             res = rec.run()[0]
         finally:
             rec.close()
-        wall, cpu = time.perf_counter() - t0, time.process_time() - cpu0
-        session = read_session(res.path)
-        frames = synchronise_session(session, SyncConfig(), None)
-        streams = {k: {"rate_hz": round(r.rate_hz, 2), "drops": r.drops, "largest_gap_ms": round(r.largest_gap_ms, 2),
-                       "jitter_ms": round(r.jitter_ms, 3)} for k, r in frames.sync.reports.items()}
+        usage = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
+        stamps = read_stamps(res.path)
+        sync = SyncConfig()
+        present = [r for r in sync.streams if len(stamps.get(r, ()))]
+        window = (max(int(stamps[r][0]) for r in present), min(int(stamps[r][-1]) for r in present))
+        streams = {}
+        for role in present:
+            sc = sync.streams[role]
+            r = stream_report(role, sc.rule, stamps[role], sc.nominal_hz, sc.max_gap_ms, window, None)
+            streams[role] = {"rate_hz": round(r.rate_hz, 2), "drops": r.drops,
+                             "largest_gap_ms": round(r.largest_gap_ms, 2), "jitter_ms": round(r.jitter_ms, 3),
+                             "within_bound": r.ok}
+        raw_mb = Path(res.path).stat().st_size / 1e6
+        n_msgs = sum(res.counts.values())
         figures = {"bench": "record", "task": cfg.task, "play": cfg.play, "skin": cfg.skin_source,
-                   "episode_s": round(res.seconds, 2), "wall_s": round(wall, 2),
-                   "realtime_factor": round(res.seconds / wall, 3), "cpu_cores_used": round(cpu / wall, 2),
-                   "cpu_count": os.cpu_count(), **res.ticks, "frames_40hz": len(frames), "streams": streams,
-                   "raw_mb": round(Path(res.path).stat().st_size / 1e6, 2), "messages": res.counts}
+                   "camera": f"{cfg.width}x{cfg.height}@{cfg.camera_fps:g}", "cores": len(os.sched_getaffinity(0)),
+                   "episode_s": round(res.seconds, 2), "wall_s": round(res.wall_seconds, 2),
+                   "realtime_factor": round(res.seconds / res.wall_seconds, 4) if res.wall_seconds else 0.0,
+                   **res.ticks,
+                   "ticks_per_s": round(res.ticks["ticks"] / res.wall_seconds, 2) if res.wall_seconds else 0.0,
+                   "messages_per_s": round(n_msgs / res.wall_seconds, 1) if res.wall_seconds else 0.0,
+                   "raw_mb": round(raw_mb, 2), "raw_mb_per_s": round(raw_mb / max(res.seconds, 1e-9), 2),
+                   "cpu_s_recorder": round(usage[0].ru_utime + usage[0].ru_stime, 2),
+                   "cpu_s_emulators": round(usage[1].ru_utime + usage[1].ru_stime, 2),
+                   "max_rss_mb": round(usage[0].ru_maxrss / 1024, 1),
+                   "streams": streams, "messages": res.counts}
     emit(figures)
     return 0
 
 
 bench_main = bench
-_ = json
