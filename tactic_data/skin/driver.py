@@ -20,7 +20,9 @@ import math
 import os
 import socket
 import threading
+import struct
 import time
+import zlib
 from collections import deque
 from dataclasses import dataclass, field
 from enum import IntFlag
@@ -37,6 +39,10 @@ from tactic_data.skin.layout import BOARDS, N_PADS, Board
 log = logging.getLogger(__name__)
 
 _WRAP = 1 << 32
+_PREFIX = pk.MAGIC + bytes([pk.VERSION])
+_CRC32_RESIDUE = 0x2144DF1C  # zlib.crc32(m + zlib.crc32(m).to_bytes(4, "little")) for every m
+_ADC_HIGH_MAX = pk.ADC_MAX >> 8  # high byte of a 12-bit reading
+_FAST_HEADER = struct.Struct("<4sIIH")  # magic+version+board, seq, board_us, battery_mv
 _RESTART_BEHIND = 100_000  # a sequence this far behind the newest means the board restarted
 
 
@@ -55,6 +61,7 @@ class PadStatus(IntFlag):
 
 
 INVALID = PadStatus.DISCONNECTED | PadStatus.INACTIVE  # pads with these publish NaN
+_INVALID = int(INVALID)
 _DISCONNECTED, _LOW_BATTERY, _UNTARED, _INACTIVE = (int(PadStatus.DISCONNECTED), int(PadStatus.LOW_BATTERY),
                                                    int(PadStatus.UNTARED), int(PadStatus.INACTIVE))
 
@@ -104,8 +111,15 @@ class DriverState:
 
 
 class _Board:
-    def __init__(self, board: Board, cfg: SkinDriverConfig):
+    """One board's sequence tracking and history. Its filter / inactive-watch state are views (columns
+    ``sl``) of the driver's channel-ordered arrays, so a tick can filter all boards in one pass."""
+
+    def __init__(self, board: Board, cfg: SkinDriverConfig, sl: slice, tail: np.ndarray, y: np.ndarray,
+                 unchanged: np.ndarray, prev: np.ndarray):
         self.board = board
+        self.sl = sl  # this board's columns in the driver's channel order
+        self.n = board.channels
+        self.size = pk.HEADER_SIZE + 2 * board.channels + pk.CRC_SIZE  # bytes of its datagrams
         self.c = BoardCounters()
         self.pending: list[tuple[int, int, int, bytes]] = []  # (seq, board_us, recv_ns, payload)
         self.highest: int | None = None
@@ -115,16 +129,16 @@ class _Board:
         self.last_recv_ns: int | None = None
         self.board_us = -1
         self.addr = None
-        self.filter = MedianLowPass(board.channels, cfg.median_window, cfg.lowpass_hz, cfg.sample_hz)
+        self.filter = MedianLowPass(board.channels, cfg.median_window, cfg.lowpass_hz, cfg.sample_hz,
+                                    tail=tail[:, sl], y=y[sl])
         self.window_n = int(cfg.tare_window_s * cfg.sample_hz)
         self.history: deque[np.ndarray] = deque()  # recent raw batches, >= window_n samples in all
         self.history_n = 0
         self.count = 0  # raw samples ever filtered
         self.tare: np.ndarray | None = None
         self.flag_until: dict[int, int] = {}  # transient PadStatus bit -> raised until (ns)
-        self.pads = np.array(board.pads)
-        self.unchanged = np.zeros(board.channels, int)  # samples each channel has stayed constant / at a rail
-        self.prev_row: np.ndarray | None = None
+        self.unchanged = unchanged[sl]  # samples each channel has stayed constant / at a rail (view)
+        self.prev_row = prev[sl]  # newest raw reading (view; valid once count > 0)
         self.out_of_order = False  # a packet arrived behind the newest since the last publish
 
     def flag(self, f: PadStatus, until_ns: int) -> None:
@@ -144,7 +158,22 @@ class SkinDriver:
         if cfg.publish_hz <= 0 or cfg.median_window < 1:
             raise ValueError("publish_hz must be > 0 and median_window >= 1")
         self.cfg, self.calibration, self.clock = cfg, calibration, clock
-        self.boards = {b.board_id: _Board(b, cfg) for b in boards}
+        # Channel order: board after board, each in its channel order; ``_ch_pads[c]`` is channel c's pad.
+        self._ch_pads = np.array([p for b in boards for p in b.pads])
+        if sorted(self._ch_pads.tolist()) != list(range(N_PADS)):
+            raise ValueError(f"the boards must carry pads 0..{N_PADS - 1} once each, got {self._ch_pads.tolist()}")
+        self._pad_order = bool(np.all(self._ch_pads == np.arange(N_PADS)))  # channel order is pad order
+        w = cfg.median_window
+        self._tail, self._y = np.zeros((w - 1, N_PADS)), np.zeros(N_PADS)  # filter state, channel order
+        self._unchanged, self._prev = np.zeros(N_PADS, np.int64), np.zeros(N_PADS)
+        self._tare = np.full(N_PADS, np.nan)  # accepted tare offsets, channel order (NaN: untared)
+        self._filter = MedianLowPass(N_PADS, w, cfg.lowpass_hz, cfg.sample_hz, tail=self._tail, y=self._y)
+        self._all_started = False  # every board has filtered a sample: ticks may take the one-pass path
+        self._cal_ch: tuple[SkinCalibration, np.ndarray, np.ndarray] | None = None
+        offsets = np.cumsum([0] + [b.channels for b in boards])
+        self.boards = {b.board_id: _Board(b, cfg, slice(int(lo), int(hi)), self._tail, self._y, self._unchanged,
+                                          self._prev) for b, lo, hi in zip(boards, offsets[:-1], offsets[1:])}
+        self._board_list = list(self.boards.values())
         self.channels = {b.board_id: b.channels for b in boards}
         self.dropped: dict[str, int] = {}
         self.published = 0
@@ -153,7 +182,8 @@ class SkinDriver:
         self._frames: deque[SkinFrame] = deque(maxlen=cfg.history)
         self._latest: SkinFrame | None = None
         self._subscribers: list[Callable[[SkinFrame], None]] = []
-        self._latency: deque[tuple[int, int, int]] = deque(maxlen=500_000)  # (publish ns, recv ns, board us)
+        # per publish tick: (publish ns, [(recv ns, board us) of the packets it used]); ~200 s at 100 Hz
+        self._latency: deque[tuple[int, list]] = deque(maxlen=20_000)
         self._lock = threading.Lock()  # guards frames/latest/counters snapshots
         self._tare_request: tuple[threading.Event, list] | None = None
         self._sock: socket.socket | None = None
@@ -222,10 +252,12 @@ class SkinDriver:
 
     def _latency_table(self) -> np.ndarray:
         with self._lock:
-            return np.array(self._latency, dtype=np.int64).reshape(-1, 3)
+            ticks = list(self._latency)
+        rows = [(now, recv, us) for now, lat in ticks for recv, us in lat]
+        return np.array(rows, dtype=np.int64).reshape(-1, 3)
 
     def latency_ms(self) -> np.ndarray:
-        """Receive-to-publish latency of the most recent used packets (up to 500k), ms."""
+        """Receive-to-publish latency of the packets used in the last ~200 s of ticks, ms."""
         t = self._latency_table()
         return (t[:, 0] - t[:, 1]) / 1e6
 
@@ -250,6 +282,16 @@ class SkinDriver:
     # -- input ---------------------------------------------------------------------------------------------
     def ingest(self, data: bytes, addr, recv_ns: int) -> bool:
         """One datagram. True if it was a valid packet (accepted, duplicate or late); False if dropped."""
+        # Fast path for the usual datagram: a known board, its exact size and channel count, "TS" v1,
+        # CRC good (the CRC-32 over the packet including its stored CRC is the constant residue iff the
+        # stored CRC is right), readings <= 4095, from the board's bound address. Anything else takes
+        # the full checks below, which name the reason it is dropped for.
+        b = self.boards.get(data[3]) if len(data) > 15 else None
+        if (b is not None and len(data) == b.size and data[14] == b.n and data[:3] == _PREFIX and addr == b.addr
+                and zlib.crc32(data) == _CRC32_RESIDUE and max(data[17:-4:2]) <= _ADC_HIGH_MAX):
+            _, seq, board_us, battery = _FAST_HEADER.unpack_from(data)
+            self._sequence(b, seq, board_us, recv_ns, data, battery)
+            return True
         try:
             board_id, seq, board_us, battery, n = pk.parse_header(data)
             if board_id not in self.boards:
@@ -286,7 +328,7 @@ class SkinDriver:
         c = b.c
         c.battery_mv = battery
         b.last_recv_ns = recv_ns
-        if b.highest is None:
+        if b.highest is None or seq == (b.highest + 1) & 0xFFFFFFFF:  # first, or the next in order (usual)
             b.highest = seq
         else:
             d = (seq - b.highest) % _WRAP
@@ -326,30 +368,50 @@ class SkinDriver:
     # -- publish ---------------------------------------------------------------------------------------------
     def publish(self, now_ns: int) -> SkinFrame:
         """Filter what arrived since the last tick, run the watchdogs, and publish one frame."""
-        raw_out = np.full(N_PADS, np.nan)
-        tare = np.full(N_PADS, np.nan)
-        status = np.zeros(N_PADS, np.uint16)
-        age = np.full(len(self.boards), np.inf)
-        board_us = np.full(len(self.boards), -1, np.int64)
-        lat = []
-        for k, b in enumerate(self.boards.values()):
-            lat += self._filter_new(b)
+        boards = self._board_list
+        lat: list[tuple[int, int]] = []
+        fresh = [self._take_fresh(b) for b in boards]
+        n = len(fresh[0])
+        if n and self._all_started and all(len(f) == n for f in fresh):
+            # the usual tick: every board sent the same number of packets -> one pass over all channels
+            raw = np.frombuffer(b"".join([it[3] for row in zip(*fresh) for it in row]),
+                                dtype="<u2").reshape(n, N_PADS).astype(float)
+            self._filter(raw)
+            self._watch_inactive(self._unchanged, self._prev, raw, first=False)
+            for b, f in zip(boards, fresh):
+                self._account(b, f, raw[:, b.sl], lat)
+        else:
+            for b, f in zip(boards, fresh):
+                if f:
+                    raw = np.frombuffer(b"".join([it[3] for it in f]), dtype="<u2").reshape(len(f), -1).astype(float)
+                    b.filter(raw)
+                    self._watch_inactive(b.unchanged, b.prev_row, raw, first=b.count == 0)
+                    self._account(b, f, raw, lat)
+            if not self._all_started and all(b.count for b in boards):
+                self._all_started = self._filter.started = True
+        status = np.zeros(N_PADS, np.uint16)  # channel order until the end
+        age = np.full(len(boards), np.inf)
+        board_us = np.full(len(boards), -1, np.int64)
+        raw_out = self._y.copy()
+        for k, b in enumerate(boards):
             self._expire_gaps(b, now_ns)
             if self.cfg.auto_tare and b.tare is None and self.published % 10 == 0:  # tries at 10 Hz
                 self._tare_board(b, now_ns)
-            status[b.pads] = self._board_flags(b, now_ns)
+            status[b.sl] = self._board_flags(b, now_ns)
             if b.last_recv_ns is not None:
                 age[k] = (now_ns - b.last_recv_ns) / 1e6
             board_us[k] = b.board_us
-            if b.filter.output is not None:
-                raw_out[b.pads] = b.filter.output
-            if b.tare is not None:
-                tare[b.pads] = b.tare
-        cal = self.calibration
-        forces = np.where(np.isnan(tare), cal.gain * raw_out + cal.intercept, cal.gain * (raw_out - tare))
-        invalid = (status & int(INVALID)) != 0
+            if not b.count:
+                raw_out[b.sl] = np.nan
+        status[self._unchanged >= self.cfg.inactive_window] |= _INACTIVE
+        gain, intercept = self._calibration_channels()
+        tare = self._tare
+        forces = np.where(np.isnan(tare), gain * raw_out + intercept, gain * (raw_out - tare))
+        invalid = (status & _INVALID) != 0
         forces[invalid] = np.nan
         raw_out[invalid] = np.nan
+        if not self._pad_order:  # channel order -> pad order
+            forces, status, raw_out = (self._to_pads(a) for a in (forces, status, raw_out))
         if self._tare_request is not None:
             done, box = self._tare_request
             self._tare_request = None
@@ -360,12 +422,26 @@ class SkinDriver:
             self.published += 1
             self._latest = frame
             self._frames.append(frame)
-            self._latency.extend((now_ns, recv, sent_us) for recv, sent_us in lat)
+            if lat:
+                self._latency.append((now_ns, lat))
         for fn in self._subscribers:
             fn(frame)
         return frame
 
-    def _filter_new(self, b: _Board) -> list[tuple[int, int]]:
+    def _to_pads(self, a: np.ndarray) -> np.ndarray:
+        out = np.empty_like(a)
+        out[self._ch_pads] = a
+        return out
+
+    def _calibration_channels(self) -> tuple[np.ndarray, np.ndarray]:
+        """The calibration's gain and intercept in channel order (recomputed if the calibration is replaced)."""
+        cal = self.calibration
+        if self._cal_ch is None or self._cal_ch[0] is not cal:
+            self._cal_ch = (cal, np.asarray(cal.gain, float)[self._ch_pads], np.asarray(cal.intercept, float)[self._ch_pads])
+        return self._cal_ch[1], self._cal_ch[2]
+
+    def _take_fresh(self, b: _Board) -> list:
+        """The packets received since the last tick, in sequence order (older than one filtered: late)."""
         if not b.pending:
             return []
         fresh = b.pending
@@ -376,26 +452,31 @@ class SkinDriver:
             kept = [it for it in fresh if b.last_used is None or (it[0] - base) % _WRAP < _WRAP // 2]
             b.c.late += len(fresh) - len(kept)  # older than a sample already filtered: its moment has passed
             fresh = sorted(kept, key=lambda it: (it[0] - base) % _WRAP)
-            if not fresh:
-                return []
-        raw = np.frombuffer(b"".join(it[3] for it in fresh), dtype="<u2").reshape(len(fresh), -1).astype(float)
+        return fresh
+
+    @staticmethod
+    def _watch_inactive(unchanged: np.ndarray, prev: np.ndarray, raw: np.ndarray, first: bool) -> None:
+        """Inactive-channel watch, in place: length of each channel's run of identical readings (a stuck ADC
+        input, or one clipped at 0 / 4095, repeats exactly; a live FSR channel always has some noise)."""
+        last, m = raw[-1], raw.shape[0]
+        differs = raw != last  # (M, C)
+        since = np.argmax(differs[::-1], axis=0)  # readings after the newest one that differs
+        constant = ~differs.any(axis=0)
+        run = m if first else np.where(prev == last, unchanged + m, m)  # a constant batch continues the run
+        unchanged[...] = np.where(constant, run, since)  # only if it equals the previous reading
+        prev[...] = last
+
+    @staticmethod
+    def _account(b: _Board, fresh: list, raw: np.ndarray, lat: list) -> None:
         b.history.append(raw)
-        b.history_n += raw.shape[0]
-        b.count += raw.shape[0]
+        m = raw.shape[0]
+        b.history_n += m
+        b.count += m
         while b.history_n - b.history[0].shape[0] >= b.window_n:
             b.history_n -= b.history.popleft().shape[0]
-        b.filter(raw)
-        # inactive-channel watch: length of each channel's run of identical readings (a stuck ADC input,
-        # or one clipped at 0 / 4095, repeats exactly; a live FSR channel always has some noise)
-        ext = raw if b.prev_row is None else np.vstack([b.prev_row, raw])
-        differs = ext != raw[-1]  # (M, C)
-        m = ext.shape[0]
-        last_diff = m - 1 - np.argmax(differs[::-1], axis=0)
-        b.unchanged = np.where(differs.any(axis=0), m - 1 - last_diff, b.unchanged + raw.shape[0])
-        b.prev_row = raw[-1]
         b.last_used, b.board_us = fresh[-1][0], fresh[-1][1]
-        b.c.used += len(fresh)
-        return [(it[2], it[1]) for it in fresh]
+        b.c.used += m
+        lat.extend([(it[2], it[1]) for it in fresh])
 
     def _expire_gaps(self, b: _Board, now_ns: int) -> None:
         if not b.missing:
@@ -409,7 +490,7 @@ class SkinDriver:
             b.c.lost += len(gone)
             b.flag(PadStatus.PACKET_LOSS, now_ns + self._hold_ns)
 
-    def _board_flags(self, b: _Board, now_ns: int) -> np.ndarray:
+    def _board_flags(self, b: _Board, now_ns: int) -> int:
         common = 0  # plain ints: IntFlag arithmetic is slow in this per-tick path
         if b.last_recv_ns is None or now_ns - b.last_recv_ns > self._timeout_ns:
             common |= _DISCONNECTED
@@ -420,7 +501,7 @@ class SkinDriver:
         for f, until in b.flag_until.items():
             if until > now_ns:
                 common |= f
-        return np.where(b.unchanged >= self.cfg.inactive_window, common | _INACTIVE, common)
+        return common  # INACTIVE is per channel: publish() adds it
 
     # -- tare ------------------------------------------------------------------------------------------------
     def _window(self, b: _Board, now_ns: int) -> tuple[np.ndarray | None, str]:
@@ -435,9 +516,13 @@ class SkinDriver:
         w, _ = self._window(b, now_ns)
         if w is None or np.any(w.std(axis=0) > self.cfg.tare_max_std):
             return False
-        b.tare, b.c.tared = w.mean(axis=0), True
+        self._set_tare(b, w.mean(axis=0))
         log.info("skin board %d tared", b.board.board_id)
         return True
+
+    def _set_tare(self, b: _Board, offsets: np.ndarray) -> None:
+        b.tare, b.c.tared = offsets, True
+        self._tare[b.sl] = offsets
 
     def _tare_all(self, now_ns: int) -> TareResult:
         offsets, stds, problems, windows = np.full(N_PADS, np.nan), np.full(N_PADS, np.nan), [], {}
@@ -457,7 +542,7 @@ class SkinDriver:
             log.warning("skin tare refused: %s", "; ".join(problems))
             return TareResult(False, offsets, stds, "; ".join(problems))
         for b in self.boards.values():
-            b.tare, b.c.tared = windows[b.board.board_id].mean(axis=0), True
+            self._set_tare(b, windows[b.board.board_id].mean(axis=0))
         log.info("skin tared (max std %.2f counts)", float(np.nanmax(stds)))
         return TareResult(True, offsets, stds)
 
