@@ -226,3 +226,28 @@ def test_each_fault_raises_its_flag_within_100ms_of_stream_time(fault):
                 break
     assert hit is not None, fault
     assert hit.t_ns - t0 <= 100 * MS, (fault, (hit.t_ns - t0) / MS)
+
+
+def test_frames_do_not_depend_on_the_board_order_or_the_one_pass_path():
+    """Boards listed in another order (channel order != pad order), filtered board by board, publish the
+    same frames as the usual one-pass tick over all channels."""
+    feed = Feed()
+    other = SkinDriver(SkinDriverConfig(), CAL, boards=tuple(reversed(BOARDS)))
+    f = np.zeros(22)
+    for k in range(480):  # 600 ms, with a load on pads 3 and 17 after 300 ms and a dropped packet
+        feed.t += 1_250_000
+        f[[3, 17]] = [6.0, 9.0] if k > 240 else [0.0, 0.0]
+        for b in range(4):
+            data = feed.packet(b, forces=f)
+            if b == 2 and k == 300:
+                continue
+            feed.drv.ingest(data, ADDR[b], feed.t)
+            other.ingest(data, ADDR[b], feed.t)
+        if feed.t % (10 * MS) == 0:
+            other._all_started = False  # keep `other` on the per-board path every tick
+            a, c = feed.drv.publish(feed.t), other.publish(feed.t)
+            assert np.array_equal(a.status, c.status)
+            np.testing.assert_allclose(a.forces, c.forces, rtol=0, atol=1e-9)
+            np.testing.assert_allclose(a.raw, c.raw, rtol=0, atol=1e-9)
+    assert a.forces[3] == pytest.approx(6.0, abs=0.15) and a.forces[17] == pytest.approx(9.0, abs=0.15)
+    assert a.status[10] & PadStatus.PACKET_LOSS
