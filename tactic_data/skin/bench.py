@@ -44,8 +44,36 @@ def run(cfg: SkinBenchConfig) -> int:
         figures["calibration_gain_error_max_pct"] = round(float(err.max()), 3)
         figures["calibration_gain_error_mean_pct"] = round(float(err.mean()), 3)
     figures["load_avg_1min_end"] = round(os.getloadavg()[0], 2)
+    figures["summary"] = summarise(figures)
     emit(figures)
     return 0
 
 
 main = run
+
+
+def summarise(f: dict) -> dict:
+    """The issue's acceptance figures in one place, each with whether it is met."""
+    s = f["soak"]
+    out = {
+        "publish_rate_hz": s["publish_rate_hz"], "rate_within_1pct": bool(s["publish_rate_error_pct"] <= 1.0),
+        "sent_total": sum(s["sent"]), "received_total": sum(s["received"]), "lost_total": sum(s["lost"]),
+        "no_packet_lost": bool(s["counts_match"] and not any(s["lost"])),
+        # packet-to-publish: board timestamp (taken as the packet is sent) to the frame that used it
+        "latency_p99_ms": s["latency_board_to_publish_p99_ms"],
+        "latency_p99_within_15ms": bool(s["latency_board_to_publish_p99_ms"] <= 15.0),
+        "driver_cpu_pct_of_one_core": s["driver_cpu_pct_of_one_core"],
+        "driver_cpu_within_10pct": bool(s["driver_cpu_pct_of_one_core"] <= 10.0),
+    }
+    if "faults" in f:
+        lat = [v["latency_ms"] for v in f["faults"].values() if v["latency_ms"] is not None]
+        out["fault_flag_latency_max_ms"] = max(lat, default=None)
+        out["faults_all_within_100ms"] = bool(f["faults_all_within_100ms"])
+    if "fuzz" in f:
+        z = f["fuzz"]
+        out["fuzz_packets"] = z["fuzz_packets"]
+        out["fuzz_ok"] = bool(z["accepted_invalid"] == 0 and z["wrong_frames"] == 0 and z["crashes"] == 0)
+    if "calibration_gain_error_max_pct" in f:
+        out["calibration_gain_error_max_pct"] = f["calibration_gain_error_max_pct"]
+        out["calibration_within_2pct"] = bool(f["calibration_gain_error_max_pct"] <= 2.0)
+    return out

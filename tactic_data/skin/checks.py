@@ -31,11 +31,12 @@ def soak(duration_s: float, cfg: SkinDriverConfig | None = None, seed: int = 0) 
                                  "--duration", str(duration_s), "--seed", str(seed)],
                                 stdout=subprocess.PIPE, text=True)
         proc.stdout.readline()
-        state0 = drv.state()
+        state0, proc_cpu0, wall0 = drv.state(), time.process_time(), time.monotonic()
         frames = []
         while proc.poll() is None:  # collect frames as the recorder would (the driver keeps `history` only)
             time.sleep(0.2)
             frames += drv.drain()
+        proc_cpu, wall = time.process_time() - proc_cpu0, time.monotonic() - wall0
         sent = json.loads(proc.stdout.read().strip().splitlines()[-1])
         time.sleep(3 * cfg.reorder_window_s + 0.05)  # let the last packets and gap timers settle
         state = drv.state()
@@ -53,8 +54,9 @@ def soak(duration_s: float, cfg: SkinDriverConfig | None = None, seed: int = 0) 
     rate = (tl.size - 1) / ((tl[-1] - tl[0]) / 1e9) if tl.size > 1 else 0.0
     return {
         "duration_s": duration_s,
-        "publish_rate_hz": round(rate, 3),
-        "publish_rate_error_pct": round(100 * abs(rate - cfg.publish_hz) / cfg.publish_hz, 3),
+        "emulator_rate_hz_per_board": round(min(sent["sent"]) / duration_s, 1),
+        "publish_rate_hz": round(float(rate), 3),
+        "publish_rate_error_pct": round(float(100 * abs(rate - cfg.publish_hz) / cfg.publish_hz), 3),
         "publish_interval_p99_ms": round(float(np.percentile(intervals, 99)), 3) if intervals.size else None,
         "publish_interval_max_ms": round(float(intervals.max()), 3) if intervals.size else None,
         "overruns": state.overruns,
@@ -65,7 +67,8 @@ def soak(duration_s: float, cfg: SkinDriverConfig | None = None, seed: int = 0) 
         "latency_recv_to_publish_p99_ms": round(float(np.percentile(lat, 99)), 3),
         "latency_board_to_publish_p50_ms": round(float(np.percentile(blat, 50)), 3),
         "latency_board_to_publish_p99_ms": round(float(np.percentile(blat, 99)), 3),
-        "driver_cpu_pct_of_one_core": round(100 * cpu, 2),
+        "driver_cpu_pct_of_one_core": round(100 * cpu, 2),  # the driver thread's CPU time / wall time
+        "process_cpu_pct_of_one_core": round(100 * proc_cpu / wall, 2),  # this process (driver + collector)
         "frames": len(frames),
         "timestamps_monotonic": bool(np.all(np.diff(ts) > 0)),
     }
