@@ -4,7 +4,7 @@ import time
 
 import numpy as np
 
-from exoskeleton import ENGAGED, ExoBusConfig, ExoCalibration, ExoConfig, LeaderArm, RobotLimits
+from exoskeleton import ENGAGED, HOLD, ExoBusConfig, ExoCalibration, ExoConfig, LeaderArm, RobotLimits
 
 LIMITS = RobotLimits(np.full(7, -3.0), np.full(7, 3.0), np.full(7, 1.3))
 
@@ -32,3 +32,25 @@ def test_leader_arm_streams_commands_and_trigger_events(emulator):
         samples = arm.drain()
         assert len(samples) >= 10 and all(b.t_ns > a.t_ns for a, b in zip(samples, samples[1:]))
         assert [e.kind for e in arm.trigger_events()] == ["start"] and arm.recording
+
+
+def test_leader_arm_holds_and_reports_a_lost_servo_then_pairs_again(emulator):
+    cal = ExoCalibration.from_posture([0.0] * 7, 0.0, [0.0] * 7, [1] * 7, [1.0] * 7)
+    q = np.array([0.1, -0.2, 0.3, 0.4, -0.1, 0.2, 0.0])
+    emulator.set_angles([*cal.to_exo(q), 0.0])
+    events = []
+    cfg = ExoConfig(bus=ExoBusConfig(port=emulator.port, retries=0))
+    with LeaderArm(cfg, LIMITS, cal, notify=events.append) as arm:
+        assert wait_for(lambda: arm.health().samples >= 5)
+        assert arm.command(q, time.monotonic_ns()).state == ENGAGED
+        emulator.remove_servo(4)
+        assert wait_for(lambda: arm.health().consecutive_failures >= 2)
+        time.sleep(cfg.teleop.stale_timeout_s)
+        cmd = arm.command(q, time.monotonic_ns())
+        assert cmd.state == HOLD and not np.any(cmd.velocity) and cmd.target is None
+        assert events[-1].kind == "hold_bus_lost" and arm.health().diagnosis[4] != "ok"
+        stale = arm.latest()
+        assert stale.t_ns == arm.health().last_ok_ns  # the last good sample keeps its own (old) timestamp
+        emulator.restore_servo(4)
+        assert wait_for(lambda: arm.health().consecutive_failures == 0)
+        assert arm.command(q, time.monotonic_ns()).state == ENGAGED  # within tolerance: engages again
