@@ -11,6 +11,7 @@ import time
 
 import numpy as np
 
+from exoskeleton import protocol as p
 from exoskeleton.bus import ExoBus, ExoReadError
 from exoskeleton.calibration import ExoCalibration
 from exoskeleton.config import ExoBusConfig, TeleopConfig
@@ -49,6 +50,14 @@ def simulate_paired_start(limits: RobotLimits, offset_rad: float, joint: int = 1
             "approach_step_bound_rad": cfg.approach_speed_rad_s / cfg.rate_hz,
             "max_step_rad": float(max(steps)), "command_step_bound_rad": cfg.max_command_step_rad, "engaged_after_s": None if engaged_at is None else engaged_at / cfg.rate_hz,
             "final_error_rad": float(np.max(np.abs(q - exo)))}
+
+
+def sync_read_wire_ms(n_servos: int, baud_rate: int, data_length: int = 8) -> float:
+    """Bytes on the wire of one GroupSyncRead (instruction + every status packet) at ``baud_rate``, in ms:
+    the floor of a cycle on real servos with Return Delay Time 0 (the emulator takes this time too)."""
+    instr = p.build_packet(p.BROADCAST_ID, p.INST_SYNC_READ, bytes([128, 0, data_length, 0]) + bytes(n_servos))
+    status = p.build_status(1, 0, bytes(data_length))
+    return 1e3 * 10 * (len(instr) + n_servos * len(status)) / baud_rate
 
 
 def _good_read(bus: ExoBus, tries: int = 5):
@@ -140,6 +149,7 @@ def run_benchmark(reads: int, baud_rate: int, return_delay_time: int, pair_offse
             wall = time.perf_counter() - t_start
             figures.update({
                 "reads": reads, "read_rate_hz": round(reads / wall, 1),
+                "wire_time_per_read_ms": round(sync_read_wire_ms(len(bus.ids), baud_rate), 3),
                 "read_p50_ms": round(float(np.percentile(ms, 50)), 3),
                 "read_p99_ms": round(float(np.percentile(ms, 99)), 3),
                 "read_failures": bus.counters.failures,

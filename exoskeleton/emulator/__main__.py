@@ -39,6 +39,8 @@ def _parse_args(argv):
     ap.add_argument("--period", type=float, default=4.0, help="sine period, s")
     ap.add_argument("--return-delay", type=int, default=None,
                     help="Return Delay Time register (x2 us); default: the servo's factory value 250")
+    ap.add_argument("--no-wire-timing", action="store_true",
+                    help="answer at once instead of taking each packet's wire time at the servos' baud rate")
     return ap.parse_args(argv)
 
 
@@ -78,7 +80,8 @@ def handle(emu: DynamixelEmulator, cmd: dict) -> dict:
 def main(argv=None) -> int:
     args = _parse_args(argv)
     models = [ct.MODEL_XC330_M288] * (len(args.ids) - 1) + [ct.MODEL_XL330_M077]
-    emu = DynamixelEmulator(args.ids, models, return_delay_time=args.return_delay)
+    emu = DynamixelEmulator(args.ids, models, return_delay_time=args.return_delay,
+                            wire_timing=not args.no_wire_timing)
     if args.trajectory == "sine":
         center = args.angles if args.angles else [0.0] * len(args.ids)
         emu.set_operator(sine_trajectory(center, args.amplitude, args.period))

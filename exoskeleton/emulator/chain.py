@@ -10,6 +10,7 @@ from __future__ import annotations
 import threading
 from dataclasses import dataclass, field
 
+from exoskeleton import control_table as ct
 from exoskeleton import protocol as p
 from exoskeleton.emulator.servo import Servo
 
@@ -41,6 +42,7 @@ class Faults:
 class Reply:
     delay_s: float  # the servo's Return Delay Time before this packet
     packet: bytes
+    wire_s: float = 0.0  # time the packet takes on the wire at the servo's Baud Rate (10 bits a byte)
 
 
 @dataclass
@@ -220,7 +222,8 @@ class ServoChain:
             packet = packet[:-1] + bytes([packet[-1] ^ 0x5A])
             self.stats.corrupted += 1
         self.stats.replies += 1
-        return [Reply(2e-6 * s.get("return_delay_time"), packet)]
+        wire = 10 * len(packet) / ct.BAUD_RATES.get(s.get("baud_rate"), 57600)
+        return [Reply(2e-6 * s.get("return_delay_time"), packet, wire)]
 
 
 def _u16(b: bytes, i: int) -> int:

@@ -34,7 +34,8 @@ class DynamixelEmulator:
 
     def __init__(self, ids: Sequence[int] = DEFAULT_IDS, models: Sequence[int] = DEFAULT_MODELS,
                  baud_rate_index: int = 6, return_delay_time: int | None = None,
-                 operator: OperatorSource | None = None, clock: Callable[[], float] = time.monotonic):
+                 operator: OperatorSource | None = None, clock: Callable[[], float] = time.monotonic,
+                 wire_timing: bool = True):
         if len(ids) != len(models):
             raise ValueError(f"{len(ids)} ids but {len(models)} models")
         if len(set(ids)) != len(ids):
@@ -47,6 +48,8 @@ class DynamixelEmulator:
             servos.append(s)
         self.chain = ServoChain(servos)
         self.clock = clock
+        self.wire_timing = wire_timing  # replies take their wire time at the servos' Baud Rate (as on a U2D2)
+        self._bps = ct.BAUD_RATES.get(baud_rate_index, 57600)
         self._t0 = clock()
         self.operator: OperatorSource = operator or StreamedPose(len(self.ids))
         self._master: int | None = None
@@ -154,8 +157,13 @@ class DynamixelEmulator:
                 data = os.read(master, 4096)
             except OSError:
                 return
+            # the instruction's bytes took their wire time to arrive; each reply then waits its Return Delay
+            # Time and takes its own wire time (replies of a sync read follow one another on the bus)
+            t = time.perf_counter() + (10 * len(data) / self._bps if self.wire_timing else 0.0)
             self._update_motion()
             for reply in self.chain.feed(data):
-                if reply.delay_s > 0:
-                    time.sleep(reply.delay_s)
+                t += reply.delay_s + (reply.wire_s if self.wire_timing else 0.0)
+                wait = t - time.perf_counter()
+                if wait > 0:
+                    time.sleep(wait)
                 os.write(master, reply.packet)

@@ -138,3 +138,19 @@ def test_chain_resynchronises_after_garbage():
     replies = chain.feed(b"\x00\xff\xff\xfd\x00\x01\xff\xff" + ping[:5])
     replies += chain.feed(ping[5:])
     assert len(replies) == 1 and replies[0].packet == p.build_status(1, 0, bytes([0xD8, 0x04, 52]))
+
+
+def test_replies_take_their_wire_time_at_the_servos_baud_rate(sdk, emulator):
+    import time
+
+    from exoskeleton.bench import sync_read_wire_ms
+
+    port, ph = sdk
+    g = GroupSyncRead(port, ph, 128, 8)
+    for i in range(1, 9):
+        g.addParam(i)
+        emulator.servo(i).set("return_delay_time", 0)
+        emulator.servo(i).set("baud_rate", 3)  # 1 Mbps: 8 replies + the instruction take 1.74 ms
+    t0 = time.perf_counter()
+    assert g.txRxPacket() == COMM_SUCCESS
+    assert (time.perf_counter() - t0) * 1e3 >= sync_read_wire_ms(8, 1_000_000)
