@@ -38,6 +38,10 @@ JOINT_DAMPING = 0.1  # N·m·s/rad viscous friction in each joint
 #: Soft position range kept by the reference: hard limits less this margin (rad).
 LIMIT_MARGIN = 0.02
 
+#: Sliding friction of the arm's shell and of the pads (foam-backed FSRs); ``priority`` makes these win
+#: over the other geom's friction in every robot contact.
+SHELL_FRICTION = 0.4
+PAD_FRICTION = 0.5
 ROBOT_CONTYPE = 1  # robot geoms collide with the environment, never with each other
 ROBOT_CONAFFINITY = 2
 ENV_CONTYPE = 3  # environment geoms collide with the robot and with each other
@@ -72,6 +76,7 @@ def _add_pad(parent: ET.Element, taxel) -> None:
         body, "geom", name=f"{taxel.frame}_pad", type="box", size=_fmt([half, half, PAD_THICKNESS / 2]),
         pos=_fmt([0, 0, -PAD_THICKNESS / 2]), mass="0.002", material="pad",
         contype=str(ROBOT_CONTYPE), conaffinity=str(ROBOT_CONAFFINITY), condim="3",
+        friction=_fmt([PAD_FRICTION, 0.005, 0.0001]), priority="1",
     )
     # The site covers the whole pad body (slightly larger, so contacts at the rim count too).
     ET.SubElement(
@@ -117,7 +122,8 @@ def arm_element() -> tuple[ET.Element, ET.Element, ET.Element]:
         ET.SubElement(
             body, "geom", name=f"{link}_collision", type="capsule", fromto=_fmt(np.concatenate([c.a, c.b])),
             size=f"{c.radius:.6g}", material="arm", contype=str(ROBOT_CONTYPE),
-            conaffinity=str(ROBOT_CONAFFINITY), mass="0",
+            conaffinity=str(ROBOT_CONAFFINITY), mass="0", friction=_fmt([SHELL_FRICTION, 0.005, 0.0001]),
+            priority="1",
         )
         for t in taxels_by_link.get(link, []):
             _add_pad(body, t)

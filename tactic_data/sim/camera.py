@@ -52,9 +52,15 @@ class SimCamera:
         self.depth_max_mm = cfg.depth_max_m * 1e3
         self.segmentation_default = cfg.segmentation
 
-        self._gl = mujoco.GLContext(self.width, self.height)
-        self._gl.make_current()
-        self._con = mujoco.MjrContext(m, mujoco.mjtFontScale.mjFONTSCALE_100.value)
+        try:
+            self._gl = mujoco.GLContext(self.width, self.height)
+            self._gl.make_current()
+            self._con = mujoco.MjrContext(m, mujoco.mjtFontScale.mjFONTSCALE_100.value)
+        except Exception as exc:  # mujoco picked its GL backend at import time
+            raise RuntimeError(
+                f"cannot create a headless OpenGL context ({exc}); MuJoCo chooses its GL backend when it is "
+                f"first imported: set MUJOCO_GL=egl (now {os.environ.get('MUJOCO_GL')!r}) before importing "
+                "mujoco, or import tactic_data.sim first") from exc
         mujoco.mjr_setBuffer(mujoco.mjtFramebuffer.mjFB_OFFSCREEN.value, self._con)
         self._con.readDepthMap = mujoco.mjtDepthMap.mjDEPTH_ZEROFAR
         self._scene = mujoco.MjvScene(m, maxgeom=2000)

@@ -72,10 +72,11 @@ class ManikinConfig:
     """The jointed manikin: human-proportioned, light (a training manikin), damped and sprung joints."""
 
     scale: float = 1.0  # uniform size scale of every segment
-    mass_scale: float = 1.0  # multiplies every segment mass (total 7.9 kg at 1.0)
+    mass_scale: float = 0.4  # multiplies every segment mass (total 3.2 kg at 0.4: a light training manikin)
     joint_stiffness: float = 0.2  # N·m/rad, passive stiffness of every manikin joint
     joint_damping: float = 0.3  # N·m·s/rad, passive damping of every manikin joint
-    friction: float = 0.8  # sliding friction of the manikin (cotton on a sheet)
+    friction: float = 1.5  # sliding friction of the trunk and head on the bed (an anti-slip mattress cover)
+    limb_friction: float = 0.5  # sliding friction of the limbs on the sheet (they slide as the trunk turns)
     marker_size: float = 0.07  # side of the ArUco markers, m
 
 
@@ -92,6 +93,8 @@ class SideRolloverTaskConfig(TaskConfig):
     manikin_x: list[float] = field(default_factory=lambda: [0.56, 0.62])  # range of the torso centre's x, m
     manikin_y: list[float] = field(default_factory=lambda: [-0.05, 0.05])  # range of the torso centre's y, m
     manikin_yaw_deg: list[float] = field(default_factory=lambda: [-5.0, 5.0])  # range of the body axis yaw
+    near_arm_abduction_deg: list[float] = field(default_factory=lambda: [75.0, 90.0])  # near arm laid out of the way
+    far_arm_abduction_deg: list[float] = field(default_factory=lambda: [0.0, 15.0])  # far arm beside the body
     manikin: ManikinConfig = field(default_factory=ManikinConfig)
 
 

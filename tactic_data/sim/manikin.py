@@ -25,7 +25,14 @@ from tactic_data.sim.world import SceneParts, env_geom
 BED_TOP = 0.10  # m, height of the mattress surface
 BED_X = (0.15, 1.30)  # m, extent of the bed towards the robot / away from it
 BED_Y = (-1.0, 1.0)
-TORSO_RADIUS = 0.11
+TORSO_RADIUS = 0.11  # m, the chest is a capsule lying along the body
+PELVIS_RADIUS = 0.10
+#: Shoulder pivot (lateral, up) from the chest axis, m. Low and near the middle: the arm hangs outwards
+#: and down from it at a shallow angle, so when the trunk turns onto that side the pivot pushes the arm
+#: out along the sheet instead of wedging it against the mattress (a steep lever inside the friction
+#: cone locks the roll).
+SHOULDER_PIVOT = (0.03, -0.04)
+ARM_LATERAL = 0.165  # m, the upper arm's axis beside the body axis
 MANIKIN_CONTYPE, MANIKIN_CONAFFINITY = 2, 1  # collides with robot (conaffinity 2) and bed (3), not itself
 
 #: marker id per segment (cv2.aruco DICT_4X4_50)
@@ -57,8 +64,11 @@ class ManikinBuilder:
         self.s = cfg.scale
         self.m = cfg.mass_scale
 
-    def _geom(self, body: ET.Element, name: str, **attrs) -> ET.Element:
+    def _geom(self, body: ET.Element, name: str, limb: bool = False, **attrs) -> ET.Element:
         attrs.setdefault("rgba", "0.93 0.78 0.66 1")
+        if limb:  # limbs slide on the sheet (their friction wins over the bed's)
+            attrs.setdefault("friction", f"{self.cfg.limb_friction} 0.005 0.0001")
+            attrs.setdefault("priority", "1")
         attrs.setdefault("friction", f"{self.cfg.friction} 0.005 0.0001")
         return ET.SubElement(body, "geom", name=f"manikin_{name}", contype=str(MANIKIN_CONTYPE),
                              conaffinity=str(MANIKIN_CONAFFINITY), condim="3",
@@ -90,35 +100,38 @@ class ManikinBuilder:
     def _arm(self, torso: ET.Element, side: str, sign: float) -> None:
         s, m = self.s, self.m
         r = 0.04 * s
-        # The shoulder sits inside the chest's outline so the lower arm does not prop the body when it
-        # turns onto that side; the arm itself hangs down to the mattress.
-        upper = ET.SubElement(torso, "body", name=f"manikin_{side}_upper_arm", pos=_f(sign * 0.10 * s, 0.17 * s, 0))
+        # The shoulder sits inside the chest's outline (SHOULDER_PIVOT) so the lower arm does not prop the
+        # body when it turns onto that side; the arm itself lies beside the chest on the mattress.
+        px, pz = SHOULDER_PIVOT
+        upper = ET.SubElement(torso, "body", name=f"manikin_{side}_upper_arm", pos=_f(sign * px * s, 0.17 * s, pz * s))
         # Abduction swings the arm outwards (towards -x for the near arm, +x for the far one); the roll
         # hinge (about the body axis) lets the arm stay on the mattress while the trunk turns.
-        self._joint(upper, f"{side}_shoulder_roll", (0, 1, 0), -90, 90)
+        self._joint(upper, f"{side}_shoulder_roll", (0, 1, 0), -150, 150)
         self._joint(upper, f"{side}_shoulder", (0, 0, sign), -10, 100)
-        drop = TORSO_RADIUS * s - r
-        self._geom(upper, f"{side}_upper_arm", type="capsule", fromto=_f(sign * 0.065 * s, 0, -drop, sign * 0.065 * s,
-                   -0.27 * s, -drop), size=f"{r:g}", mass=f"{0.3 * m:g}")
-        self._marker(upper, f"{side}_upper_arm", (sign * 0.065 * s, -0.14 * s, r + 0.002 - drop))
-        fore = ET.SubElement(upper, "body", name=f"manikin_{side}_forearm", pos=_f(sign * 0.065 * s, -0.29 * s, -drop))
+        drop = TORSO_RADIUS * s - r + pz * s
+        lat = sign * (ARM_LATERAL - px) * s  # the arm's axis lies 0.165 m beside the body axis
+        self._geom(upper, f"{side}_upper_arm", limb=True, type="capsule", fromto=_f(lat, 0, -drop, lat, -0.27 * s, -drop),
+                   size=f"{r:g}", mass=f"{0.3 * m:g}")
+        self._marker(upper, f"{side}_upper_arm", (lat, -0.14 * s, r + 0.002 - drop))
+        fore = ET.SubElement(upper, "body", name=f"manikin_{side}_forearm", pos=_f(lat, -0.29 * s, -drop))
         self._joint(fore, f"{side}_elbow", (0, 0, -sign), -5, 120, stiffness=max(self.cfg.joint_stiffness, 2.0))
-        self._geom(fore, f"{side}_forearm", type="capsule", fromto=_f(0, 0, 0, 0, -0.25 * s, 0),
+        self._geom(fore, f"{side}_forearm", limb=True, type="capsule", fromto=_f(0, 0, 0, 0, -0.25 * s, 0),
                    size=f"{0.035 * s:g}", mass=f"{0.25 * m:g}")
         self._marker(fore, f"{side}_forearm", (0, -0.12 * s, 0.035 * s + 0.002))
 
     def _leg(self, pelvis: ET.Element, side: str, sign: float) -> None:
         s, m = self.s, self.m
-        thigh = ET.SubElement(pelvis, "body", name=f"manikin_{side}_thigh", pos=_f(sign * 0.07 * s, -0.12 * s,
-                                                                                  -0.035 * s))
-        self._joint(thigh, f"{side}_hip_roll", (0, 1, 0), -60, 60)
+        # The hip pivot sits near the pelvis axis (like the shoulder) and the thigh lies beside it.
+        thigh = ET.SubElement(pelvis, "body", name=f"manikin_{side}_thigh", pos=_f(sign * 0.035 * s, -0.12 * s, 0))
+        self._joint(thigh, f"{side}_hip_roll", (0, 1, 0), -100, 100)
         self._joint(thigh, f"{side}_hip", (0, 0, sign), -15, 45)
-        self._geom(thigh, f"{side}_thigh", type="capsule", fromto=_f(0, 0, 0, 0, -0.40 * s, 0),
+        lat, drop = sign * 0.055 * s, -(PELVIS_RADIUS - 0.065) * s
+        self._geom(thigh, f"{side}_thigh", limb=True, type="capsule", fromto=_f(lat, 0, drop, lat, -0.40 * s, drop),
                    size=f"{0.065 * s:g}", mass=f"{0.7 * m:g}")
-        self._marker(thigh, f"{side}_thigh", (0, -0.2 * s, 0.065 * s + 0.002))
-        shin = ET.SubElement(thigh, "body", name=f"manikin_{side}_shin", pos=_f(0, -0.42 * s, -0.015 * s))
+        self._marker(thigh, f"{side}_thigh", (lat, -0.2 * s, drop + 0.065 * s + 0.002))
+        shin = ET.SubElement(thigh, "body", name=f"manikin_{side}_shin", pos=_f(lat, -0.42 * s, drop - 0.015 * s))
         self._joint(shin, f"{side}_knee", (1, 0, 0), -5, 90)
-        self._geom(shin, f"{side}_shin", type="capsule", fromto=_f(0, 0, 0, 0, -0.40 * s, 0),
+        self._geom(shin, f"{side}_shin", limb=True, type="capsule", fromto=_f(0, 0, 0, 0, -0.40 * s, 0),
                    size=f"{0.05 * s:g}", mass=f"{0.45 * m:g}")
         self._marker(shin, f"{side}_shin", (0, -0.2 * s, 0.05 * s + 0.002))
 
@@ -136,14 +149,14 @@ class ManikinBuilder:
         self._geom(torso, "torso", type="capsule", fromto=_f(0, -0.18 * s, 0, 0, 0.18 * s, 0), size=f"{r:g}",
                    mass="0")
         self._marker(torso, "torso", (0, 0.05 * s, r + 0.002))
-        head = ET.SubElement(torso, "body", name="manikin_head", pos=_f(0, 0.40 * s, -0.02 * s))
+        head = ET.SubElement(torso, "body", name="manikin_head", pos=_f(0, 0.40 * s, -(r - 0.09 * s)))
         self._joint(head, "neck", (0, 1, 0), -80, 80, stiffness=max(self.cfg.joint_stiffness, 0.5))
         self._geom(head, "head", type="sphere", size=f"{0.09 * s:g}", mass=f"{0.7 * m:g}")
         self._marker(head, "head", (0, 0, 0.09 * s + 0.002))
-        pelvis = ET.SubElement(torso, "body", name="manikin_pelvis", pos=_f(0, -0.36 * s, -0.01 * s))
-        self._joint(pelvis, "lumbar", (0, 1, 0), -45, 45, stiffness=max(self.cfg.joint_stiffness, 1.0))
+        pelvis = ET.SubElement(torso, "body", name="manikin_pelvis", pos=_f(0, -0.36 * s, -(r - PELVIS_RADIUS * s)))
+        self._joint(pelvis, "lumbar", (0, 1, 0), -45, 45, stiffness=max(self.cfg.joint_stiffness, 5.0))
         self._geom(pelvis, "pelvis", type="capsule", fromto=_f(0, -0.06 * s, 0, 0, 0.06 * s, 0),
-                   size=f"{0.10 * s:g}", mass=f"{1.2 * m:g}")
+                   size=f"{PELVIS_RADIUS * s:g}", mass=f"{1.2 * m:g}")
         for side, sign in (("near", -1.0), ("far", 1.0)):
             self._arm(torso, side, sign)
             self._leg(pelvis, side, sign)

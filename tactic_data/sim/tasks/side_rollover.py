@@ -10,6 +10,7 @@ holds it on its side.
 from __future__ import annotations
 
 import numpy as np
+from scipy.spatial.transform import Rotation
 
 from tactic_data.robot import gen3
 from tactic_data.sim.config import SideRolloverTaskConfig
@@ -72,13 +73,15 @@ class SideRolloverTask(ManikinTask):
         super().__init__(cfg)
         self.hold_seconds = cfg.hold_seconds
         self.tracker = ToolTracker(posture=HOME, max_speed=0.12, force_ref=25.0)
-        self.push_height, self.push_lift = 0.03, 0.3
+        self.push_depth, self.contact_angle = 0.01, np.radians(20.0)  # expert: press depth, contact height
         self.q_start_nominal = self.tracker.solve(HOME, gen3.homogeneous(DOWN, [0.30, -0.05, 0.45]))
 
     def reset(self, world: World, rng: np.random.Generator) -> None:
-        # As a caregiver would, the near arm lies abducted so the flank is free to push.
-        self.place_manikin(world, rng, {"near_shoulder": np.radians(rng.uniform(35.0, 50.0)),
-                                        "far_shoulder": np.radians(rng.uniform(0.0, 15.0))})
+        # As a caregiver would, the near arm is laid out sideways so the flank is free to push (and the
+        # pusher does not pin it as the shoulder rises).
+        c = self.cfg
+        self.place_manikin(world, rng, {"near_shoulder": np.radians(rng.uniform(*c.near_arm_abduction_deg)),
+                                        "far_shoulder": np.radians(rng.uniform(*c.far_arm_abduction_deg))})
         q = self.q_start_nominal + rng.uniform(-self.cfg.start_noise, self.cfg.start_noise, gen3.N_JOINTS)
         world.reset_arm(q)
         self.push_offset = rng.uniform(-0.04, 0.04)  # where along the chest the expert pushes
@@ -96,7 +99,7 @@ class SideRolloverTask(ManikinTask):
         return {"success_angle_rad": np.radians(self.cfg.success_angle_deg)}
 
     def expert(self, env):
-        return RolloverPusher(self, env.world, self.tracker, np.radians(self.cfg.success_angle_deg) + 0.2)
+        return RolloverPusher(self, env.world, self.tracker, np.radians(self.cfg.success_angle_deg) + 0.3)
 
     def random_play(self, env):
         from tactic_data.sim.policies import RandomPlay
@@ -109,43 +112,50 @@ class SideRolloverTask(ManikinTask):
 
 
 class RolloverPusher:
-    """Expert: above the near flank -> down beside the chest -> push away while the turn is short of the
-    target (feedback on the measured turn), then hold."""
+    """Expert: lay the wrist beside the chest's near flank -> press a point of the flank and carry it along
+    as the body turns: the target is that material point (read from the measured chest pose) turned a
+    further ``lead`` about the body axis, so the pads move with the surface (no drag against the turn)
+    and push it round -> hold the body on its side once the turn reaches the target.
+
+    The wrist lies horizontal along the body (tool pointing towards the head): the pads around the wrist
+    press the flank, so the contact is on instrumented skin.
+    """
+
+    lead = 0.15  # rad the push point leads its material point
 
     def __init__(self, task: SideRolloverTask, world: World, tracker: ToolTracker, target_turn: float):
-        self.task, self.tracker, self.target_turn = task, tracker, target_turn
-        p, _ = task.torso_pose(world)
-        self.axis = task.body_axis
-        self.lateral = np.cross(self.axis, [0.0, 0.0, 1.0])
-        self.centre = p + task.push_offset * self.axis
+        self.task, self.world, self.tracker, self.target_turn = task, world, tracker, target_turn
+        p, R = task.torso_pose(world)
+        self.along = task.body_axis
+        self.lateral = np.cross(self.along, [0.0, 0.0, 1.0])
+        up = np.array([0.0, 0.0, 1.0])
+        self.R_tool = np.column_stack([up, self.lateral, self.along])  # tool z along the body, to the head
         r = TORSO_RADIUS * task.cfg.manikin.scale
-        # Flange just above the mattress: the vertical wrist meets the flank at its widest point with the
-        # wrist_2 pads; the push goes away and upwards so friction drags the flank up and over.
-        self.push_z = BED_TOP + task.push_height
-        self.start = self.centre - (r + 0.07) * self.lateral
-        self.lift = task.push_lift  # upward component of the push direction
+        a = task.contact_angle  # contact point above the widest point of the near flank
+        normal = -np.cos(a) * self.lateral + np.sin(a) * up  # outward normal there
+        # wrist_2 pad centre (0.115 m behind the flange) pressed push_depth into the flank
+        pads = p + task.push_offset * self.along + (r + 0.044 - task.push_depth) * normal
+        self.pads_local = R.T @ (pads - p)  # a point fixed in the chest frame
+        self.clear = pads + 0.06 * normal + 0.115 * self.along
         self.phase = 0
-        self.push = 0.0
-
-    def _pose(self, p) -> np.ndarray:
-        return gen3.homogeneous(DOWN, p)
+        self.lead_now = 0.0
 
     def __call__(self, obs: dict) -> np.ndarray:
         q = np.asarray(obs["q"], float)
         tool = self.tracker.tool_pose(q)[:3, 3]
         turn = float(obs["progress"][0])
-        if self.phase == 0:  # above the near flank
-            target = self.start + [0, 0, self.push_z + 0.15 - self.start[2]]
+        p, R = self.task.torso_pose(self.world)
+        if self.phase == 0:  # above the approach point
+            target = self.clear + [0.0, 0.0, 0.15]
             if np.linalg.norm(tool - target) < 0.03:
                 self.phase = 1
-        elif self.phase == 1:  # down beside the chest
-            target = self.start + [0, 0, self.push_z - self.start[2]]
+        elif self.phase == 1:  # down beside the flank, clear of it
+            target = self.clear
             if np.linalg.norm(tool - target) < 0.02:
                 self.phase = 2
-        else:  # push while short of the target turn, ease back a little beyond it
-            if turn < self.target_turn:
-                self.push = min(self.push + 0.0015, 0.32)
-            elif turn > self.target_turn + 0.15:
-                self.push = max(self.push - 0.0005, 0.0)
-            target = self.start + self.push * self.lateral + [0, 0, self.push_z - self.start[2] + self.lift * self.push]
-        return self.tracker(q, self._pose(target), forces=obs.get("tactile"))
+        if self.phase == 2:  # carry the flank round; stop leading once the turn is reached
+            want = self.lead if turn < self.target_turn else 0.0
+            self.lead_now += float(np.clip(want - self.lead_now, -0.01, 0.01))
+            pads = p + Rotation.from_rotvec(self.lead_now * self.along).apply(R @ self.pads_local)
+            target = pads + 0.115 * self.along
+        return self.tracker(q, gen3.homogeneous(self.R_tool, target), forces=obs.get("tactile"))
