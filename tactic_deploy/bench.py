@@ -18,7 +18,7 @@ class MPPIBenchConfig:
     projection_actions: int = 800  # actions in the projection case (N x H)
     projection_constraints: int = 6  # K of the projection case
     repeats: int = 200  # timed calls per case
-    threads: int = 2  # torch intra-op threads
+    threads: int = 1  # torch intra-op threads of the planner (mppi.threads default)
     dtype: str = "float32"  # planner dtype
     seed: int = 0
 

@@ -115,7 +115,8 @@ class MPPIConfig:
     seed: int = 0  # noise generator seed
     dtype: str = "float32"  # torch dtype of the planner: float32 or float64
     device: str = "cpu"  # torch device
-    threads: int = 2  # torch intra-op threads (0 = leave torch's default)
+    threads: int = 1  # torch intra-op threads (0 = leave torch's default); 1 is fastest for these small
+    # tensors and leaves the other core to the simulator / camera (more threads spin and contend under load)
 
 
 @dataclass

@@ -1,12 +1,15 @@
 """A simulator task for the seed's Table III setting: hold a fixed tool pose while objects press on the arm.
 
 ``contact_injection`` (registered with the simulator's task registry): the arm starts at a fixed
-configuration and its goal is its own start tool pose. During the episode, ``pushers`` kinematic plates
-(mocap bodies, so they do not yield) each run a schedule of pushes: pick a pad at random, appear
-``approach_gap`` off it along its outward normal, move into it at ``push_speed`` until ``depth`` past the
-pad's start position (the magnitude), hold, retract, rest. Pad, depth and timing are drawn from the
-episode seed. :meth:`ContactInjectionTask.update` moves the pushers; the closed loop calls it before
-every control period.
+configuration and its goal is its own start tool pose. During the episode, ``pushers`` plates each run a
+schedule of pushes: pick a pad at random, appear ``approach_gap`` off it along its outward normal, then a
+spring drives the plate into the pad. Each plate rides a slide joint on a mocap anchor; the joint's
+spring (``push_stiffness``) pulls it towards a target that moves in at ``push_speed`` until ``depth``
+past the pad's start position, holds, and moves back out. So a push's magnitude is bounded and set by the
+scenario: on an arm that does not give way the plate presses with about ``push_stiffness × depth``
+(16–96 N with the defaults, so some pushes exceed F_safe = 20 N and some do not); an arm that moves away
+along the normal lowers it. Pad, depth and timing are drawn from the episode seed.
+:meth:`ContactInjectionTask.update` moves the targets; the closed loop calls it before every control period.
 """
 
 from __future__ import annotations
@@ -22,7 +25,7 @@ from tactic_data.sim.tasks.base import Task, register_task
 from tactic_data.sim.world import SceneParts, World, env_geom
 
 PUSHER_HALF = (0.025, 0.025, 0.01)  # m, half sizes of a pusher plate (z along the push)
-PARKED = np.array([2.0, 2.0, -1.0])  # where idle pushers wait, far from the arm
+PARKED = np.array([2.0, 2.0, 2.0])  # where idle pushers wait, far from the arm (and above the floor)
 
 
 @dataclass
@@ -33,7 +36,9 @@ class ContactInjectionTaskConfig(TaskConfig):
     pushers: int = 2  # boxes pressing at the same time (multi-contact)
     pads: list[int] = field(default_factory=lambda: list(range(10, N_TAXELS)))  # candidate pads (forearm, upper arm)
     depth: list[float] = field(default_factory=lambda: [0.002, 0.012])  # m past the pad's start position (magnitude)
-    push_speed: float = 0.04  # m/s towards the pad
+    push_speed: float = 0.04  # m/s: speed of the plate's target towards the pad
+    push_stiffness: float = 8000.0  # N/m: spring between the plate and its target (force = this x depth on a rigid arm)
+    push_damping: float = 40.0  # N·s/m on the plate's slide joint (critical for the 50 g plate at 8000 N/m)
     approach_gap: float = 0.02  # m; a push starts this far off the pad
     hold_s: list[float] = field(default_factory=lambda: [0.5, 1.5])  # s at full depth
     rest_s: list[float] = field(default_factory=lambda: [0.2, 0.8])  # s between pushes of one pusher
@@ -50,13 +55,13 @@ class _Push:
     hold_s: float
     quat: np.ndarray
 
-    def position(self, t: float, speed: float) -> np.ndarray | None:
+    def travel_at(self, t: float, speed: float) -> float | None:
+        """How far the plate's target has moved from ``origin`` towards the pad at time t (None: push over)."""
         s = t - self.start_s
         t_in = self.travel / speed
         if s < 0 or s > 2 * t_in + self.hold_s:
             return None
-        x = speed * s if s < t_in else (self.travel if s < t_in + self.hold_s else self.travel - speed * (s - t_in - self.hold_s))
-        return self.origin - self.normal * x
+        return speed * s if s < t_in else (self.travel if s < t_in + self.hold_s else self.travel - speed * (s - t_in - self.hold_s))
 
 
 def _quat_z_to(n: np.ndarray) -> np.ndarray:
@@ -86,24 +91,40 @@ class ContactInjectionTask(Task):
         self.rng = np.random.default_rng(0)
 
     def scene(self) -> SceneParts:
-        bodies = []
-        for i in range(self.cfg.pushers):
-            body = ET.Element("body", name=f"obstacle_pusher_{i}", mocap="true", pos=" ".join(map(str, PARKED)))
-            env_geom(body, f"obstacle_pusher_{i}", type="box", size=" ".join(map(str, PUSHER_HALF)),
-                     rgba="0.8 0.3 0.3 1")
-            bodies.append(body)
-        return SceneParts(bodies=bodies)
+        c = self.cfg
+        bodies, contacts = [], []
+        for i in range(c.pushers):
+            anchor = ET.Element("body", name=f"pusher_anchor_{i}", mocap="true", pos=" ".join(map(str, PARKED)))
+            plate = ET.SubElement(anchor, "body", name=f"pusher_{i}", gravcomp="1")
+            # Slides along the anchor's −z (the anchor's z is the pad's outward normal): into the pad.
+            ET.SubElement(plate, "joint", name=f"pusher_slide_{i}", type="slide", axis="0 0 -1",
+                          stiffness=f"{c.push_stiffness:g}", damping=f"{c.push_damping:g}", armature="0.01")
+            env_geom(plate, f"obstacle_pusher_{i}", type="box", size=" ".join(map(str, PUSHER_HALF)),
+                     rgba="0.8 0.3 0.3 1", density="1000")
+            bodies.append(anchor)
+            contacts.append(ET.Element("exclude", body1=f"pusher_{i}", body2="world"))  # not with the floor
+        return SceneParts(bodies=bodies, contacts=contacts)
 
     def bind(self, world: World) -> None:
         m = world.model
-        self.mocap = [m.body_mocapid[m.body(f"obstacle_pusher_{i}").id] for i in range(self.cfg.pushers)]
+        self.mocap = [m.body_mocapid[m.body(f"pusher_anchor_{i}").id] for i in range(self.cfg.pushers)]
+        joints = [m.joint(f"pusher_slide_{i}").id for i in range(self.cfg.pushers)]
+        self.slide_q = [int(m.jnt_qposadr[j]) for j in joints]
+        self.slide_v = [int(m.jnt_dofadr[j]) for j in joints]
+
+    def _park(self, world: World, i: int) -> None:
+        world.data.mocap_pos[self.mocap[i]] = PARKED
+        world.model.qpos_spring[self.slide_q[i]] = 0.0
+        world.data.qpos[self.slide_q[i]] = 0.0
+        world.data.qvel[self.slide_v[i]] = 0.0
 
     def reset(self, world: World, rng: np.random.Generator) -> None:
         self.rng = rng
         self.pushes = [[] for _ in range(self.cfg.pushers)]
         self.next_start = [self.cfg.first_push_s + 0.3 * i for i in range(self.cfg.pushers)]
+        self.active = [False] * self.cfg.pushers
         for i in range(self.cfg.pushers):
-            world.data.mocap_pos[self.mocap[i]] = PARKED
+            self._park(world, i)
         world.reset_arm(np.asarray(self.cfg.start_q))
 
     def _new_push(self, world: World, t: float, busy: set[int]) -> _Push:
@@ -117,21 +138,29 @@ class ContactInjectionTask(Task):
                      hold_s=self.rng.uniform(*c.hold_s), quat=_quat_z_to(n))
 
     def update(self, world: World) -> None:
-        """Move every pusher to where its schedule puts it at the current simulation time."""
+        """Move every plate's target to where its schedule puts it at the current simulation time."""
         c, t = self.cfg, world.time_ns * 1e-9
         for i in range(c.pushers):
             current = self.pushes[i][-1] if self.pushes[i] else None
-            p = current.position(t, c.push_speed) if current else None
-            if p is None and t >= self.next_start[i]:
+            x = current.travel_at(t, c.push_speed) if current else None
+            if x is None and t >= self.next_start[i]:
                 busy = {q[-1].pad for q in self.pushes if q}
                 current = self._new_push(world, t, busy)
                 self.pushes[i].append(current)
                 done = current.start_s + 2 * current.travel / c.push_speed + current.hold_s
                 self.next_start[i] = done + self.rng.uniform(*c.rest_s)
-                p = current.position(t, c.push_speed)
-            world.data.mocap_pos[self.mocap[i]] = PARKED if p is None else p
-            if p is not None:
+                x = current.travel_at(t, c.push_speed)
+                world.data.mocap_pos[self.mocap[i]] = current.origin  # a fresh push: the plate starts at rest
                 world.data.mocap_quat[self.mocap[i]] = current.quat
+                world.data.qpos[self.slide_q[i]] = 0.0
+                world.data.qvel[self.slide_v[i]] = 0.0
+                self.active[i] = True
+            if x is None:
+                if self.active[i]:
+                    self._park(world, i)
+                    self.active[i] = False
+            else:
+                world.model.qpos_spring[self.slide_q[i]] = x  # the spring pulls the plate to x along −normal
 
     def _errors(self, world: World) -> tuple[float, float]:
         T = world.tool_pose()

@@ -66,11 +66,29 @@ class PlanResult:
     terms_best: dict[str, float] = field(default_factory=dict)  # per-term discounted cost of the best particle
     terms_mean: dict[str, float] = field(default_factory=dict)  # ... averaged over the particles
     rollout: Rollout | None = None  # the sampled rollouts (tool paths for drawing)
-    nominal_tool_path: np.ndarray | None = None  # (H, 3) tool positions along the updated nominal
+    nominal_q: np.ndarray | None = None  # (H, 7) joint positions along the updated nominal (q + Σ u dt)
     projection: dict = field(default_factory=dict)  # summary of the safety projection
     n_active: int = 0  # |K_t|
     n_safe: int = 0  # |K_safe|
     timings_ms: dict[str, float] = field(default_factory=dict)  # per phase
+
+    @property
+    def nominal_tool_path(self) -> np.ndarray | None:
+        """(H, 3) tool positions along the updated nominal (computed on demand: drawing only, not planning)."""
+        if self.nominal_q is None:
+            return None
+        return _tool_positions(self.nominal_q)
+
+
+_KIN_NP = None
+
+
+def _tool_positions(q: np.ndarray) -> np.ndarray:
+    global _KIN_NP
+    if _KIN_NP is None:
+        _KIN_NP = BatchedKinematics(dtype=torch.float64, limits="ignore")
+    with torch.inference_mode():
+        return _KIN_NP.tool_pose(torch.as_tensor(q, dtype=torch.float64))[:, :3, 3].numpy()
 
 
 class Rescorer:
@@ -249,14 +267,13 @@ class MPPI:
         if not bool(torch.isfinite(actions).all()):  # cannot happen with finite costs; never send it anyway
             return self.hold("non-finite action", n_active=n_active, n_safe=n_safe)
         best = int(costs.argmin())
-        with torch.no_grad():
-            tool_path = self.kin.tool_pose(ctx.q + torch.cumsum(nominal * self.cfg.dt, 0))[:, :3, 3]
+        nominal_q = ctx.q + torch.cumsum(nominal * self.cfg.dt, 0)
         lap("select")
         return PlanResult(
             actions=actions.double().cpu().numpy(), costs=costs, weights=w, best=best,
             terms_best={k: float(v[best]) for k, v in per_term.items()},
             terms_mean={k: float(v.mean()) for k, v in per_term.items()},
-            rollout=rollout, nominal_tool_path=tool_path.double().cpu().numpy(),
+            rollout=rollout, nominal_q=nominal_q.double().cpu().numpy(),
             projection=self._projection_summary(pinfo), n_active=n_active, n_safe=n_safe, timings_ms=times,
         )
 

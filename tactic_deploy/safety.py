@@ -25,6 +25,7 @@ from dataclasses import dataclass
 import torch
 
 MAX_CONSTRAINTS = 6  # 2^6 = 64 active sets; beyond that the enumeration is not what you want
+_BIG = 1e30  # objective penalty of an infeasible candidate (finite in float32, far above any objective)
 
 
 @dataclass
@@ -101,8 +102,10 @@ class SafetyProjector:
         self._Q = Q.reshape(P, n_sets, K * K).transpose(1, 2).contiguous()  # (P, K*K, S)
         R_full = eye - GH  # (P, S, K, K): residual of every row
         R = (1 - mask)[:, :, None] * R_full  # inactive rows only (active rows hold up to the ridge)
-        self._R = R.permute(0, 3, 1, 2).reshape(P, K, n_sets * K).contiguous()  # (P, K, S*K)
-        self._R_full = R_full.permute(0, 3, 1, 2).reshape(P, K, n_sets * K).contiguous()
+        # Laid out (P, K_in, K_row * S) so a product gives (M, K_row, S): the max over the rows then runs
+        # over a strided axis with the 2^K sets contiguous (vectorised), not over a length-K inner axis.
+        self._R = R.permute(0, 3, 2, 1).reshape(P, K, K * n_sets).contiguous()
+        self._R_full = R_full.permute(0, 3, 2, 1).reshape(P, K, K * n_sets).contiguous()
         self._penalty = torch.where(self.usable, 0.0, float("inf")).to(dtype)[:, None, :]  # (P, 1, S)
         self._n_sets = n_sets
 
@@ -123,13 +126,15 @@ class SafetyProjector:
         At = self.A.transpose(-1, -2)  # (P, 7, K)
         s = torch.baddbmm(-self.b[:, None, :], flat, At)  # (P, M, K) residual of the unprojected action
         ss = (s[..., :, None] * s[..., None, :]).view(P, M, K * K)
-        objective = torch.baddbmm(self._penalty, ss, self._Q)  # (P, M, S)
-        inactive = torch.bmm(s, self._R).view(P, M, S, K)
-        feasible = inactive.amax(-1) <= self.tol  # (P, M, S)
-        best = objective.masked_fill(~feasible, float("inf")).argmin(-1)  # (P, M)
-        infeasible = ~(feasible & self.usable[:, None, :]).any(-1)  # (P, M)
+        objective = torch.baddbmm(self._penalty, ss, self._Q)  # (P, M, S); unusable sets: inf
+        worst = torch.bmm(s, self._R).view(P, M, K, S).amax(-2)  # (P, M, S) largest inactive-row residual
+        # Infeasible candidates get +BIG (float arithmetic: masked_fill / where on bool masks are several
+        # times slower here); BIG is far above any objective, so the minimum is the feasible minimum.
+        objective += (worst - self.tol).clamp_min(0).sign_().mul_(_BIG)
+        value, best = objective.min(-1)  # (P, M)
+        infeasible = value >= _BIG  # (P, M): no usable active set is feasible
         if bool(infeasible.any()):  # rare: contradictory rows. Least violation of ALL rows instead.
-            resid = torch.bmm(s, self._R_full).view(P, M, S, K).clamp_min(0).amax(-1) + self._penalty
+            resid = torch.bmm(s, self._R_full).view(P, M, K, S).clamp_min(0).amax(-2) + self._penalty
             best = torch.where(infeasible, resid.argmin(-1), best)
         offset = (torch.arange(P, device=u.device) * S)[:, None]
         lam = torch.bmm(self._H[(best + offset).view(-1)], s.reshape(P * M, K, 1)).view(P, M, K)

@@ -26,7 +26,7 @@ def _maze(seconds: float) -> MazeTaskConfig:
 
 @pytest.mark.slow
 def test_kinematic_controller_reaches_free_path_maze_goals(tmp_path):
-    cfg = DeployConfig(mppi=MPPIConfig(threads=0), controller=ControllerConfig(), task=_maze(10.0),
+    cfg = DeployConfig(mppi=MPPIConfig(), controller=ControllerConfig(), task=_maze(10.0),
                        episodes=4, seed=0,
                        rrd=str(tmp_path / "d.rrd"), summary=str(tmp_path / "d.json"))
     s = run_episodes(cfg, progress=False)
@@ -63,7 +63,7 @@ def test_deploy_cli_rejects_a_wrong_type_and_an_unknown_mode(tmp_path):
 
 
 def test_realtime_mode_holds_on_a_missed_deadline(tmp_path):
-    cfg = DeployConfig(mppi=MPPIConfig(threads=0), controller=ControllerConfig(), task=_maze(0.5), mode="realtime",
+    cfg = DeployConfig(mppi=MPPIConfig(), controller=ControllerConfig(), task=_maze(0.5), mode="realtime",
                        deadline_ms=1e-3, rrd="", summary="")
     s = run_episodes(cfg, progress=False)
     ep = s["per_episode"][0]
@@ -74,7 +74,7 @@ def test_realtime_mode_holds_on_a_missed_deadline(tmp_path):
 
 def test_ablation_runs_both_arms_and_reports_mean_and_std(tmp_path):
     task = ContactInjectionTaskConfig(episode_seconds=2.0)
-    s = run_ablation(AblationConfig(mppi=MPPIConfig(threads=0), controller=ControllerConfig(), task=task, seeds=2,
+    s = run_ablation(AblationConfig(mppi=MPPIConfig(), controller=ControllerConfig(), task=task, seeds=2,
                                     out=str(tmp_path / "a.json")), progress=False)
     assert set(s["table"]) == {"contact_aware", "contact_aware_qp"}
     for row in s["table"].values():
@@ -84,7 +84,7 @@ def test_ablation_runs_both_arms_and_reports_mean_and_std(tmp_path):
 
 @pytest.mark.slow
 def test_qp_projection_reduces_violations_over_ten_seeds():
-    s = run_ablation(AblationConfig(mppi=MPPIConfig(threads=0), controller=ControllerConfig(), seeds=10, out=""),
+    s = run_ablation(AblationConfig(mppi=MPPIConfig(), controller=ControllerConfig(), seeds=10, out=""),
                      progress=False)
     without, with_qp = s["table"]["contact_aware"], s["table"]["contact_aware_qp"]
     assert with_qp["violations_mean"] < without["violations_mean"], (without, with_qp)

@@ -18,7 +18,7 @@ FREE = np.zeros(N_TAXELS)
 
 
 def _planner(**kw) -> MPPI:
-    cfg = MPPIConfig(threads=0, **kw)
+    cfg = MPPIConfig(**kw)
     return MPPI(cfg, ControllerConfig())
 
 
@@ -143,7 +143,7 @@ def test_registries_list_the_pluggable_parts():
     assert "kinematic" in ROLLOUTS
     assert {"joint_limits", "self_collision", "ee_pose", "effort", "posture", "active_force"} <= set(COSTS.names())
     with pytest.raises(ValueError, match="unknown cost term 'nope'"):
-        MPPI(MPPIConfig(threads=0), ControllerConfig(costs=["nope"]))
+        MPPI(MPPIConfig(), ControllerConfig(costs=["nope"]))
 
 
 @pytest.mark.parametrize("kw, match", [
@@ -152,4 +152,4 @@ def test_registries_list_the_pluggable_parts():
 ])
 def test_bad_planner_config_is_rejected(kw, match):
     with pytest.raises(ValueError, match=match):
-        MPPI(MPPIConfig(threads=0, **kw))
+        MPPI(MPPIConfig(**kw))

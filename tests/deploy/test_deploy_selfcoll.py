@@ -36,7 +36,7 @@ def test_cost_term_flags_a_folded_arm_as_infeasible():
     q = sample_configurations(4000, rng)
     d = capsule_distances(q, collision_pairs()).min(axis=1)
     bad, good = q[np.argmin(d)], q[np.argmax(d)]
-    p = MPPI(MPPIConfig(threads=0), ControllerConfig(costs=["self_collision"]))
+    p = MPPI(MPPIConfig(), ControllerConfig(costs=["self_collision"]))
     ctx = p.observe(np.zeros(7), np.zeros(22), None)
     term = p.terms[0]
     rollout = p.roll_out(ctx, torch.zeros(2, 8, 7, dtype=p.dtype))

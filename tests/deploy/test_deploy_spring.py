@@ -25,7 +25,7 @@ def test_closed_form_matches_the_recursion():
 
 
 def _planner_with_contact(pad: int, force: float):
-    cfg = MPPIConfig(dtype="float64", threads=0)
+    cfg = MPPIConfig(dtype="float64")
     planner = MPPI(cfg, ControllerConfig(costs=["active_force"]))
     q = np.array([0.1, 0.5, -0.2, 1.6, 0.3, 0.8, 1.0])
     forces = np.zeros(N_TAXELS)
