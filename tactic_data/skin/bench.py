@@ -11,7 +11,7 @@ from tactic_data.stage import QUIET, hydra_stage
 @dataclass
 class SkinBenchConfig:
     duration_s: float = 60.0  # soak length at full rate (4 boards x 800 Hz)
-    realtime_priority: int = 0  # >0: run the driver thread SCHED_FIFO at this priority
+    realtime_priority: int = 10  # >0: the driver thread SCHED_FIFO at this priority, as conf/skin/hardware.yaml (0: normal)
     fuzz_packets: int = 100_000  # random/mutated datagrams fed through the driver
     faults: bool = True  # run the fault-detection checks
     calibration: bool = True  # run the calibration-recovery check (emulated Nano25 procedure)

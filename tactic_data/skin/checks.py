@@ -54,6 +54,8 @@ def soak(duration_s: float, cfg: SkinDriverConfig | None = None, seed: int = 0) 
     rate = (tl.size - 1) / ((tl[-1] - tl[0]) / 1e9) if tl.size > 1 else 0.0
     return {
         "duration_s": duration_s,
+        "realtime_priority": cfg.realtime_priority,
+        "realtime_granted": drv.realtime,
         "emulator_rate_hz_per_board": round(min(sent["sent"]) / duration_s, 1),
         "publish_rate_hz": round(float(rate), 3),
         "publish_rate_error_pct": round(float(100 * abs(rate - cfg.publish_hz) / cfg.publish_hz), 3),

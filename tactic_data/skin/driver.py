@@ -191,6 +191,7 @@ class SkinDriver:
         self._stop = threading.Event()
         self._cpu_ns = 0
         self._wall_ns = 0
+        self.realtime = False  # the thread got SCHED_FIFO (cfg.realtime_priority > 0 and permitted)
         self.address: tuple[str, int] = (cfg.bind_host, cfg.bind_port)
         self._hold_ns = int(cfg.flag_hold_s * 1e9)
         self._timeout_ns = int(cfg.board_timeout_s * 1e9)
@@ -560,6 +561,7 @@ class SkinDriver:
         if self.cfg.realtime_priority > 0:
             try:  # SCHED_FIFO for this thread only (needs CAP_SYS_NICE); a hardware driver's usual setting
                 os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(self.cfg.realtime_priority))
+                self.realtime = True
             except (PermissionError, OSError, AttributeError) as exc:
                 log.warning("skin driver: realtime priority refused (%s); running at normal priority", exc)
         cpu0, wall0 = time.thread_time_ns(), time.monotonic_ns()
