@@ -19,7 +19,7 @@ from tactic_data.sim.config import (  # noqa: E402
     TaskConfig,
 )
 from tactic_data.sim.env import TacticEnv, task_config  # noqa: E402
-from tactic_data.sim.policies import make_expert, make_random_play, run_episode  # noqa: E402
+from tactic_data.sim.policies import evaluate, make_expert, make_random_play, run_episode  # noqa: E402
 from tactic_data.sim.world import SEGMENTATION_CLASSES  # noqa: E402
 
 #: gymnasium id -> task name
@@ -50,5 +50,5 @@ for _env_id, _task in ENV_IDS.items():
 __all__ = [
     "CameraConfig", "CameraFrame", "ControllerConfig", "ENV_IDS", "LimbRepositioningTaskConfig",
     "MazeTaskConfig", "SEGMENTATION_CLASSES", "SideRolloverTaskConfig", "SimCamera", "TacticEnv",
-    "TaskConfig", "make_expert", "make_random_play", "run_episode", "task_config",
+    "TaskConfig", "evaluate", "make_expert", "make_random_play", "run_episode", "task_config",
 ]

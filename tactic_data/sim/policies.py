@@ -119,11 +119,33 @@ def run_episode(env, policy: Callable[[dict], np.ndarray], obs: dict, on_step=No
     env = getattr(env, "unwrapped", env)
     terminated = truncated = False
     info: dict = {}
+    max_force = float(np.max(obs["tactile"]))
     while not (terminated or truncated):
         action = policy(obs)
         obs, _, terminated, truncated, info = env.step(action)
+        max_force = max(max_force, float(np.max(obs["tactile"])))
         if on_step is not None:
             on_step(obs, action, info)
     return {"success": bool(obs["success"]), "steps": env.control_steps, "seconds": env.control_steps * env.dt,
             "violations": env.violations, "clipped_commands": env.clipped_commands,
-            "max_force": None, "progress": obs["progress"].tolist(), "seed": env.episode_seed}
+            "max_force": max_force, "progress": obs["progress"].tolist(), "seed": env.episode_seed}
+
+
+POLICY_MAKERS = {"expert": make_expert, "random": make_random_play}
+
+
+def evaluate(env, policy: str = "expert", seeds: Sequence[int] = range(10)) -> dict:
+    """Run one episode per seed with the task's scripted ``expert`` or ``random`` play (no rendering) and
+    count successes: ``{"task", "policy", "episodes", "successes", "success_rate", "seeds_failed",
+    "episodes_detail"}``."""
+    if policy not in POLICY_MAKERS:
+        raise ValueError(f"policy must be one of {sorted(POLICY_MAKERS)}, got {policy!r}")
+    env = getattr(env, "unwrapped", env)
+    details = []
+    for seed in seeds:
+        obs, _ = env.reset(seed=int(seed))
+        details.append(run_episode(env, POLICY_MAKERS[policy](env), obs))
+    wins = sum(d["success"] for d in details)
+    return {"task": env.task.name, "policy": policy, "episodes": len(details), "successes": wins,
+            "success_rate": wins / max(len(details), 1),
+            "seeds_failed": [d["seed"] for d in details if not d["success"]], "episodes_detail": details}

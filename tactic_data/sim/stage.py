@@ -89,6 +89,11 @@ def run(cfg: SimStageConfig) -> list[dict]:
                        "progress": [round(float(v), 4) for v in obs["progress"]]}
             print(json.dumps(summary), flush=True)
             summaries.append(summary)
+        wins = sum(s["success"] for s in summaries)
+        print(json.dumps({"task": env.task.name, "policy": cfg.policy, "episodes": len(summaries),
+                          "successes": wins, "seeds": [cfg.seed, cfg.seed + cfg.episodes - 1],
+                          "seeds_failed": [s["seed"] for s in summaries if not s["success"]]}), flush=True)
+        log.info("%s %s: %d of %d episodes succeeded", env.task.name, cfg.policy, wins, len(summaries))
     finally:
         env.close()
         if rec is not None:
