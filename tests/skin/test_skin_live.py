@@ -25,9 +25,11 @@ def test_short_soak_loses_no_packet_and_timestamps_are_monotonic():
 
 
 @pytest.mark.slow
-def test_sixty_second_soak_at_full_rate():
-    out = soak(60.0)
+def test_longer_soak_at_full_rate_loses_nothing():
+    """20 s at 4 x 800 Hz (the 60 s figures come from `tactic bench skin`)."""
+    out = soak(20.0)
     assert out["counts_match"] and out["lost"] == [0, 0, 0, 0] and out["timestamps_monotonic"]
+    assert min(out["sent"]) > 20 * 700 and out["frames"] > 20 * 90  # it really streamed at full rate
 
 
 def test_each_injected_fault_raises_its_flag():
