@@ -42,7 +42,7 @@ def test_registered_envs_reset_and_step(env_id):
     env.close()
 
 
-@pytest.mark.parametrize("task", ["maze", "limb_repositioning"])
+@pytest.mark.parametrize("task", ["maze", "side_rollover", "limb_repositioning"])
 def test_same_seed_gives_bit_identical_observations(task):
     env = TacticEnv(task)
     a, fa = _rollout(env, seed=7)
@@ -53,6 +53,7 @@ def test_same_seed_gives_bit_identical_observations(task):
         for key in oa:
             assert np.array_equal(oa[key], ob[key]), key
     assert np.array_equal(fa.rgb, fb.rgb) and np.array_equal(fa.depth, fb.depth)
+    assert np.array_equal(fa.segmentation, fb.segmentation)
     c, _ = _rollout(env, seed=8)
     assert not np.array_equal(a[0]["q"], c[0]["q"])
     env.close()
@@ -144,3 +145,56 @@ def test_maze_wall_contact_registers_on_the_touching_pad(maze):
                {m.geom(d.contact[i].geom2).name for i in range(d.ncon)}
     assert f"{TAXELS[k].frame}_pad" in touching
     assert all(hit[j] < 0.5 for j in range(len(TAXELS)) if TAXELS[j].mount != "forearm"), (k, hit.round(1))
+
+
+def test_arm_pressed_against_the_maze_wall_registers_on_the_touching_pad(maze):
+    """Turn the maze wall to face a wrist pad of the task's start pose 1 cm away and press that pad onto
+    it: the pad that touches the wall (its contact is in MuJoCo's contact list) reads the force."""
+    from scipy.spatial.transform import Rotation
+
+    from tactic_data.sim.tasks.maze import WALL_HALF_HEIGHT, WALL_THICKNESS
+
+    maze.reset(seed=0)
+    q = maze.task.q_start_nominal
+    kin = Kinematics(limits="ignore").compute(q)
+    m, d = maze.world.model, maze.world.data
+    wall = maze.task.wall_body
+    for pillar in maze.task.pillar_bodies:
+        m.body_pos[pillar] = [3.0, 3.0, 0.0]  # out of the way: the wall is the obstacle
+
+    def place_wall(k: int, gap: float) -> np.ndarray:
+        p, n = kin.taxel_positions[k], kin.taxel_normals[k]
+        n_h = np.array([n[0], n[1], 0.0]) / np.linalg.norm(n[:2])
+        m.body_quat[wall] = Rotation.from_euler("z", np.arctan2(n_h[1], n_h[0])).as_quat(scalar_first=True)
+        top = p[2] + 0.015  # the wall's top edge 1.5 cm above the pad centre
+        m.body_pos[wall] = p + n_h * (gap + WALL_THICKNESS / 2) + [0.0, 0.0, top - WALL_HALF_HEIGHT - p[2]]
+        maze.world.reset_arm(q)
+        maze.world.forward()
+        return n
+
+    def robot_on_wall() -> set:
+        pairs = {(m.geom(d.contact[i].geom1).name, m.geom(d.contact[i].geom2).name) for i in range(d.ncon)}
+        return {a if b == "obstacle_wall" else b for a, b in pairs if "obstacle_wall" in (a, b)} - {"background_floor"}
+
+    # a pad facing sideways with nothing else of the arm ahead of it (only it meets a wall moved onto it)
+    facing = [t.index for t in TAXELS if abs(kin.taxel_normals[t.index][2]) < 0.3]
+    def alone_ahead(i: int) -> bool:
+        place_wall(i, -0.002)  # 2 mm into the pad
+        return robot_on_wall() == {f"{TAXELS[i].frame}_pad"}
+
+    k = next(i for i in facing if alone_ahead(i))
+    print(f"pressing pad {k} ({TAXELS[k].frame}, {TAXELS[k].mount}) onto the maze wall")
+    n = place_wall(k, 0.01)
+    assert not robot_on_wall()  # 1 cm clear of the wall at the start
+    Jn = n @ kin.taxel_jacobians[k]
+    cmd = 0.1 * Jn / np.linalg.norm(Jn)  # moves pad k along its normal
+    forces = [maze.observe()["tactile"]]
+    for _ in range(40):  # press until the pad feels 3 N, then hold
+        obs, *_ = maze.step(cmd if forces[-1].max() < 3.0 else np.zeros(7))
+        forces.append(obs["tactile"])
+    hit = np.max(forces, axis=0)
+    assert forces[0].max() < 1e-9
+    assert hit[k] > 2.0 and int(np.argmax(hit)) == k, hit.round(2)
+    assert f"{TAXELS[k].frame}_pad" in robot_on_wall(), robot_on_wall()
+    assert np.all(np.delete(hit, k) < 0.5), (k, hit.round(2))
+    m.body_quat[wall] = [1.0, 0.0, 0.0, 0.0]
