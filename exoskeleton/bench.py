@@ -16,6 +16,7 @@ from exoskeleton.bus import ExoBus, ExoReadError
 from exoskeleton.calibration import ExoCalibration
 from exoskeleton.config import ExoBusConfig, TeleopConfig
 from exoskeleton.emulator import EmulatorProcess
+from exoskeleton.stream import ExoStream
 from exoskeleton.teleop import ENGAGED, HOLD, RobotLimits, Teleoperator
 
 
@@ -132,7 +133,7 @@ def _fault_case(emu: EmulatorProcess, bus: ExoBus, teleop: Teleoperator, fault: 
 
 
 def run_benchmark(reads: int, baud_rate: int, return_delay_time: int, pair_offset_rad: float,
-                  limits: RobotLimits) -> dict:
+                  limits: RobotLimits, stream_rate_hz: float = 250.0, stream_seconds: float = 2.0) -> dict:
     figures: dict = {"bench": "exo", "cpu_count": os.cpu_count(), "baud_rate": baud_rate}
     with EmulatorProcess(angles=[0.05] * 8, extra_args=["--trajectory", "sine"]) as emu:
         cfg = ExoBusConfig(port=emu.port, baud_rate=baud_rate, return_delay_time=return_delay_time)
@@ -154,6 +155,19 @@ def run_benchmark(reads: int, baud_rate: int, return_delay_time: int, pair_offse
                 "read_p99_ms": round(float(np.percentile(ms, 99)), 3),
                 "read_failures": bus.counters.failures,
             })
+            with ExoStream(bus, stream_rate_hz) as stream:  # the background reader at its configured rate
+                time.sleep(stream_seconds)
+                h0 = stream.health()
+                t0 = time.monotonic()
+                time.sleep(stream_seconds)
+                h1 = stream.health()
+                dt = time.monotonic() - t0
+            samples = stream.drain()
+            gaps = np.diff([smp.t_ns for smp in samples]) / 1e6
+            figures["stream"] = {"rate_hz_configured": stream_rate_hz,
+                                 "rate_hz": round((h1.samples - h0.samples) / dt, 1),
+                                 "failures": h1.failures, "interval_p99_ms": round(float(np.percentile(gaps, 99)), 3),
+                                 "timestamps_increasing": bool(np.all(gaps > 0))}
             n = cfg.retries + 1  # enough to defeat every retry of one read
             teleop = Teleoperator(identity_calibration(), limits, TeleopConfig(pair_tolerance_rad=1.0))
             figures["faults"] = [
@@ -168,4 +182,14 @@ def run_benchmark(reads: int, baud_rate: int, return_delay_time: int, pair_offse
             figures["bus_counters"] = dict(vars(bus.counters))
             figures["paired_start_live"] = live_paired_start(emu, bus, limits, pair_offset_rad)
     figures["paired_start"] = simulate_paired_start(limits, pair_offset_rad)
+    figures["summary"] = {
+        "read_rate_hz": figures["read_rate_hz"], "stream_rate_hz": figures["stream"]["rate_hz"],
+        "rate_at_least_200hz": bool(min(figures["read_rate_hz"], figures["stream"]["rate_hz"]) >= 200),
+        "fault_sdk_errors": {f["fault"]: f.get("bus_error", "hardware_error_status") for f in figures["faults"]},
+        "faults_all_hold": figures["faults_all_hold"],
+        "paired_start_max_step_rad": figures["paired_start_live"]["max_step_rad"],
+        "paired_start_within_bounds": bool(figures["paired_start_live"]["within_bounds"]
+                                           and figures["paired_start"]["approach_max_step_rad"]
+                                           <= figures["paired_start"]["approach_step_bound_rad"] + 1e-12),
+    }
     return figures

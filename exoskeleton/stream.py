@@ -101,8 +101,9 @@ class ExoStream:
             delay = next_t - time.perf_counter()
             if delay > 0:
                 self.sleep(delay)
-            else:
-                next_t = time.perf_counter()  # fell behind (retries): do not try to catch up in a burst
+            elif delay < -4 * self.period:
+                next_t = time.perf_counter()  # far behind (retries, a stall): resynchronise, no long burst
+            # a little late (a late wake-up): read at once, so the average rate stays the configured one
 
     def _failed(self, exc: ExoReadError) -> None:
         first = self._health.consecutive_failures == 0

@@ -95,7 +95,8 @@ class ExoBenchConfig:
     baud_rate: int = 4_000_000  # bus speed the bus is opened at
     return_delay_time: int = 0  # Return Delay Time register the bus sets (x2 us)
     pair_offset_rad: float = 0.5  # paired-start check: exoskeleton this far from the robot on joint 2
-    seed: int = 0
+    stream_rate_hz: float = 250.0  # background reader rate measured (exo.read_rate_hz's default)
+    stream_seconds: float = 2.0  # how long the background reader is measured
 
 
 @hydra_stage("exo", ExoBenchConfig, hydra_overrides=QUIET)
@@ -103,7 +104,8 @@ def bench(cfg: ExoBenchConfig) -> int:
     from exoskeleton.bench import run_benchmark
     from tactic_data.bench import emit
 
-    emit(run_benchmark(cfg.reads, cfg.baud_rate, cfg.return_delay_time, cfg.pair_offset_rad, gen3_limits()))
+    emit(run_benchmark(cfg.reads, cfg.baud_rate, cfg.return_delay_time, cfg.pair_offset_rad, gen3_limits(),
+                       cfg.stream_rate_hz, cfg.stream_seconds))
     return 0
 
 
