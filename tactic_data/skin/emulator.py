@@ -127,8 +127,9 @@ class SkinEmulator:
             delay = next_t - time.perf_counter()
             if delay > 0:
                 time.sleep(delay)
-            elif delay < -0.1:
-                next_t = time.perf_counter()  # stalled for > 100 ms (e.g. a suspended process): resync
+            elif delay < -1.0:
+                next_t = time.perf_counter()  # stalled for > 1 s (e.g. a suspended process): resync
+            # late by less: send the missed ticks at once, so the boards keep their 800 Hz on average
 
     def _tick(self, t: float) -> None:
         with self._lock:
