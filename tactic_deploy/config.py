@@ -32,7 +32,8 @@ class SafetyConfig:
     enabled: bool = True  # project the samples (the ablation turns this off)
     f_safe: float = 20.0  # N; pads at or above this force get a separation constraint
     k_max: int = 6  # at most this many constraints (the largest forces); 2^k_max active sets
-    v_sep: float = 0.02  # m/s; required separation speed along the pad's outward normal: n_kᵀ J_k u <= -v_sep
+    v_sep: float = 0.05  # m/s; required separation speed along the pad's outward normal: n_kᵀ J_k u <= -v_sep
+    # (not in the seed; chosen on the contact-injection ablation like Table II: 0.02 m/s let forces linger)
     eps: float = 1e-4  # ridge of the closed-form equality-constrained solves
 
 

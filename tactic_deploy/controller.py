@@ -22,8 +22,8 @@ class Controller:
     def __init__(self, mppi: MPPIConfig, controller: ControllerConfig):
         self.planner = MPPI(mppi, controller)
 
-    def reset(self) -> None:
-        self.planner.reset()
+    def reset(self, episode_seed: int | None = None) -> None:
+        self.planner.reset(episode_seed)
 
     def extras(self, obs: dict) -> dict:
         """Observation-side inputs of learned models (latents); the kinematic controller has none."""

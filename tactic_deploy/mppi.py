@@ -146,8 +146,11 @@ class MPPI:
     def _t(self, x) -> torch.Tensor:
         return torch.as_tensor(np.asarray(x, dtype=np.float64), dtype=self.dtype, device=self.device)
 
-    def reset(self) -> None:
-        """Forget the warm start (a new episode)."""
+    def reset(self, episode_seed: int | None = None) -> None:
+        """Forget the warm start (a new episode); with ``episode_seed`` the noise restarts from
+        (mppi.seed, episode_seed), so an episode replays the same whatever ran before it."""
+        if episode_seed is not None:
+            self.generator.manual_seed(int(np.random.SeedSequence([self.cfg.seed, episode_seed]).generate_state(1)[0]))
         self.nominal = torch.zeros(self.cfg.horizon, gen3.N_JOINTS, dtype=self.dtype, device=self.device)
         self.posture: torch.Tensor | None = None
 

@@ -136,7 +136,7 @@ class SimLoop:
         before every control period (the ablation injects contacts there)."""
         env, ctl, rec = self.env, self.controller, self.recorder
         obs, info = env.reset(seed=seed)
-        ctl.reset()
+        ctl.reset(seed)
         goal = goal_fn(env, info) if goal_fn else self.goal_of(info)
         rec.time(episode, env.sim_time_ns)
         rec.goal(goal)

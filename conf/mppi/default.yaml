@@ -21,7 +21,7 @@ safety:
   enabled: true
   f_safe: 20.0
   k_max: 6
-  v_sep: 0.02
+  v_sep: 0.05
   eps: 1.0e-4
 costs:
   gamma: 0.98

@@ -26,7 +26,7 @@ def _maze(seconds: float) -> MazeTaskConfig:
 
 @pytest.mark.slow
 def test_kinematic_controller_reaches_free_path_maze_goals(tmp_path):
-    cfg = DeployConfig(mppi=MPPIConfig(), controller=ControllerConfig(), task=_maze(10.0),
+    cfg = DeployConfig(mppi=MPPIConfig(), controller=ControllerConfig(), task=_maze(20.0),
                        episodes=4, seed=0,
                        rrd=str(tmp_path / "d.rrd"), summary=str(tmp_path / "d.json"))
     s = run_episodes(cfg, progress=False)

@@ -153,3 +153,81 @@ def test_registries_list_the_pluggable_parts():
 def test_bad_planner_config_is_rejected(kw, match):
     with pytest.raises(ValueError, match=match):
         MPPI(MPPIConfig(**kw))
+
+
+def test_reset_with_an_episode_seed_replays_the_same_noise():
+    p = _planner()
+    ctx = p.observe(Q, FREE, _goal(p))
+    p.reset(4)
+    first = p.sample(ctx)
+    p.sample(ctx)  # the generator moves on ...
+    p.reset(4)  # ... and the same episode seed restarts it
+    torch.testing.assert_close(p.sample(ctx), first)
+    p.reset(5)
+    assert not torch.equal(p.sample(ctx), first)
+
+
+# ---- the world model's plug-in points: a latent rollout, a decoder cost, a terminal value and a
+# two-fidelity rescorer register by name and the unchanged planner composes them from the config.
+@ROLLOUTS.register("test_latent")
+class _LatentRollout:
+    def __init__(self, kinematics, dt):
+        self.kinematic = ROLLOUTS.build("kinematic", kinematics, dt)
+
+    def __call__(self, ctx, u):
+        rollout = self.kinematic(ctx, u)  # analytic signals (tool pose, pads) stay kinematic
+        z0 = ctx.extras["z"]  # the controller's encoded observation
+        rollout.extras["z"] = z0 + torch.cumsum(u[..., :2] * 0.025, dim=1)  # stand-in latent dynamics (N, H, 2)
+        return rollout
+
+
+@COSTS.register("test_goal_latent")
+class _GoalLatentCost:
+    name, weight = "test_goal_latent", 2.0
+
+    def __init__(self, costs, dtype, device):
+        pass
+
+    def evaluate(self, rollout, ctx):
+        from tactic_deploy.costs import TermCost
+
+        return TermCost(per_step=(rollout.extras["z"] - ctx.extras["z_goal"]).square().sum(-1))
+
+
+@COSTS.register("test_value")
+class _TerminalValue:
+    name, weight = "test_value", 0.1
+
+    def __init__(self, costs, dtype, device):
+        pass
+
+    def evaluate(self, rollout, ctx):
+        from tactic_deploy.costs import TermCost
+
+        value = -(rollout.extras["z"][:, -1] - ctx.extras["z_goal"]).square().sum(-1)  # V(z_{t+H}, z_g)
+        return TermCost(terminal=-value)  # the cost is −V at the horizon's end, no per-step part
+
+
+def test_world_model_parts_plug_in_by_registry_without_touching_the_planner():
+    from tactic_deploy.mppi import RESCORERS
+
+    calls = []
+
+    @RESCORERS.register("test_top_m")
+    class TopM:
+        def __call__(self, planner, ctx, u, rollout, costs):
+            calls.append(costs.shape)
+            out = costs.clone()
+            out[torch.topk(-costs, 10).indices] -= 1.0  # re-scored by a (stand-in) full model
+            return out
+
+    ctl = ControllerConfig(name="wm", rollout="test_latent", costs=["effort", "test_goal_latent", "test_value"],
+                           rescoring="test_top_m")
+    p = MPPI(MPPIConfig(), ctl)
+    extras = {"z": p._t([0.0, 0.0]), "z_goal": p._t([0.05, -0.05])}
+    r = p.plan(Q, FREE, None, extras)
+    assert not r.hold and calls == [(p.cfg.n_particles,)]
+    assert set(r.terms_best) == {"effort", "test_goal_latent", "test_value"}
+    assert r.rollout.extras["z"].shape == (p.cfg.n_particles, p.cfg.horizon, 2)
+    # The latent goal cost pulls the first two joints towards z_goal: their signs follow it.
+    assert r.actions[:, 0].mean() > 0 and r.actions[:, 1].mean() < 0
