@@ -2,9 +2,10 @@
 
 Progress ξ = (body turn angle, head angle) in rad: the roll of the chest's and the face's normal about the
 body axis from world up (positive away from the robot). Success: turn beyond ``success_angle_deg`` held
-for ``hold_seconds``. The expert reaches over the near side, lowers its wrist beside the chest and
-pushes the upper near flank with the wrist pads, following the body as it turns (feedback on ξ), then
-holds it on its side.
+for ``hold_seconds``. The expert lays its wrist along the near flank of the chest, presses a point of the
+flank with the wrist pads and carries that material point round as the body turns (the target leads the
+point, read from the chest's pose, about the body axis: feedback on ξ), then holds the body on its side.
+The near arm is laid out sideways at the start, as a caregiver would, so the pushed flank is free.
 """
 
 from __future__ import annotations
@@ -72,7 +73,7 @@ class SideRolloverTask(ManikinTask):
     def __init__(self, cfg: SideRolloverTaskConfig):
         super().__init__(cfg)
         self.hold_seconds = cfg.hold_seconds
-        self.tracker = ToolTracker(posture=HOME, max_speed=0.12, force_ref=25.0)
+        self.tracker = ToolTracker(posture=HOME, max_speed=0.12, force_ref=16.0)  # lean on the flank, gently
         self.push_depth, self.contact_angle = 0.01, np.radians(20.0)  # expert: press depth, contact height
         self.q_start_nominal = self.tracker.solve(HOME, gen3.homogeneous(DOWN, [0.30, -0.05, 0.45]))
 
