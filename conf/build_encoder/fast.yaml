@@ -12,3 +12,4 @@ depth_preset: ultrafast
 gop: 2
 depth_gop: 20
 streaming: true
+image_stats_every: 5  # image stats on every 5th frame (LeRobot's non-streaming path samples ~100 of 500)

@@ -12,7 +12,7 @@ from tqdm import tqdm
 
 from tactic_data.dataset import features as F
 from tactic_data.dataset import sidecar
-from tactic_data.dataset.encoders import EncoderConfig, lerobot_encoders
+from tactic_data.dataset.encoders import EncoderConfig, lerobot_encoders, sampled_image_stats
 from tactic_data.dataset.frames import synchronise_session
 from tactic_data.raw import RawSessionError, TopicMap, list_sessions, read_session
 from tactic_data.stage import hydra_stage
@@ -149,6 +149,47 @@ def _episode_record(index: int, path: Path, raw_root: Path, session, frames, cfg
     }
 
 
+def _build_one(cfg: BuildConfig, path: Path, raw_root: Path, root: Path, size: tuple[int, int] | None,
+               built: list[dict], refused: list[dict]) -> tuple[int, int] | None:
+    """Append one raw session as a dataset episode (or record why it is refused); returns the image size."""
+    try:
+        session = read_session(path, cfg.topics)
+        if not session.complete:
+            if cfg.truncated == "fail":
+                raise RawSessionError(path, f"incomplete session: {session.truncation}")
+            if cfg.truncated == "skip":
+                raise SyncRefused(str(path), [f"incomplete session ({session.truncation}); "
+                                              "build with truncated=recover to use its readable part"])
+        frames = synchronise_session(session, cfg.sync, size)
+    except SyncRefused as exc:
+        rec = {"raw": str(path), "reasons": exc.reasons,
+               "reports": {k: r.as_dict() for k, r in exc.reports.items()}}
+        refused.append(rec)
+        log.warning("%s", exc)
+        tqdm.write(f"refused {path}: {'; '.join(exc.reasons)}") if cfg.progress else None
+        return size
+    if size is None:
+        size = frames.size
+    ds = _open_dataset(cfg, root, size)
+    index = ds.meta.total_episodes
+    record = _episode_record(index, path, raw_root, session, frames, cfg)
+    try:
+        with tqdm(total=len(frames), desc=f"  {path.name}", unit="frame", leave=False,
+                  disable=not cfg.progress) as bar:
+            _feed(ds, frames, record["task"], bar)
+        # The sidecar line goes first: a line whose index the dataset does not hold is ignored on resume.
+        sidecar.add_episode(root, record)
+        sidecar.write_json(sidecar.sync_report_path(root, index),
+                           {"episode_index": index, "raw": record["raw"], "fps": cfg.sync.fps,
+                            "t0_ns": frames.sync.t0_ns, "ticks": len(frames),
+                            "streams": {k: r.as_dict() for k, r in frames.sync.reports.items()}})
+        ds.save_episode()
+    finally:
+        ds.finalize()  # every episode is committed on its own: a kill -9 cannot touch earlier ones
+    built.append(record)
+    return size
+
+
 def build(cfg: BuildConfig) -> BuildSummary:
     if cfg.truncated not in TRUNCATED:
         raise ValueError(f"truncated must be one of {TRUNCATED}, got {cfg.truncated!r}")
@@ -166,49 +207,15 @@ def build(cfg: BuildConfig) -> BuildSummary:
     skipped = [str(p) for p in paths if str(p.relative_to(raw_root)) in done]
     if cfg.max_episodes:
         todo = todo[: cfg.max_episodes]
-    built, refused, n_frames, ep_seconds = [], [], 0, 0.0
+    built, refused = [], []
     size = (cfg.width, cfg.height) if cfg.width and cfg.height else None
     if committed:
         _clean_orphans(root, committed)
-    ep_bar = tqdm(todo, desc="build episodes", unit="ep", disable=not cfg.progress)
-    for path in ep_bar:
-        try:
-            session = read_session(path, cfg.topics)
-            if not session.complete:
-                if cfg.truncated == "fail":
-                    raise RawSessionError(path, f"incomplete session: {session.truncation}")
-                if cfg.truncated == "skip":
-                    raise SyncRefused(str(path), [f"incomplete session ({session.truncation}); "
-                                                  "build with truncated=recover to use its readable part"])
-            frames = synchronise_session(session, cfg.sync, size)
-        except SyncRefused as exc:
-            rec = {"raw": str(path), "reasons": exc.reasons,
-                   "reports": {k: r.as_dict() for k, r in exc.reports.items()}}
-            refused.append(rec)
-            log.warning("%s", exc)
-            tqdm.write(f"refused {path}: {'; '.join(exc.reasons)}") if cfg.progress else None
-            continue
-        if size is None:
-            size = frames.size
-        ds = _open_dataset(cfg, root, size)
-        index = ds.meta.total_episodes
-        record = _episode_record(index, path, raw_root, session, frames, cfg)
-        try:
-            with tqdm(total=len(frames), desc=f"  {path.name}", unit="frame", leave=False,
-                      disable=not cfg.progress) as bar:
-                _feed(ds, frames, record["task"], bar)
-            # The sidecar line goes first: a line whose index the dataset does not hold is ignored on resume.
-            sidecar.add_episode(root, record)
-            sidecar.write_json(sidecar.sync_report_path(root, index),
-                               {"episode_index": index, "raw": record["raw"], "fps": cfg.sync.fps,
-                                "t0_ns": frames.sync.t0_ns, "ticks": len(frames),
-                                "streams": {k: r.as_dict() for k, r in frames.sync.reports.items()}})
-            ds.save_episode()
-        finally:
-            ds.finalize()  # every episode is committed on its own: a kill -9 cannot touch earlier ones
-        built.append(record)
-        n_frames += len(frames)
-        ep_seconds += len(frames) / cfg.sync.fps
+    with sampled_image_stats(cfg.encoder.image_stats_every):
+        for path in tqdm(todo, desc="build episodes", unit="ep", disable=not cfg.progress):
+            size = _build_one(cfg, path, raw_root, root, size, built, refused)
+    n_frames = sum(r["frames"] for r in built)
+    ep_seconds = n_frames / cfg.sync.fps
     for rec in refused:
         sidecar.add_refusal(root, rec) if root.exists() else None
     if built:

@@ -7,6 +7,8 @@ Both keep LeRobot's depth quantiser (12-bit log), so depth decodes to millimetre
 
 from __future__ import annotations
 
+import threading
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 
 from tactic_data.stage import register_schema
@@ -24,6 +26,8 @@ class EncoderConfig:
     threads: int = 0  # encoder threads (0 = let the codec decide)
     streaming: bool = True  # feed frames straight to the encoders (no PNG round trip)
     extra_rgb: dict[str, str] = field(default_factory=dict)  # extra codec options, e.g. {tune: zerolatency}
+    depth_x265_params: str = ""  # extra x265 parameters of the lossless depth stream, e.g. "ctu=16"
+    image_stats_every: int = 1  # image/depth stats from every k-th frame (1 = every frame, LeRobot's streaming default)
 
 
 register_schema("encoder_schema", EncoderConfig, group="build_encoder")
@@ -43,5 +47,41 @@ def lerobot_encoders(cfg: EncoderConfig):
     if cfg.depth_preset:
         # x265's lossless mode, as LeRobot's default, without its per-episode info lines on stderr.
         depth = DepthEncoderConfig(preset=cfg.depth_preset, g=cfg.depth_gop or cfg.gop,
-                                   extra_options={"x265-params": "lossless=1:log-level=error"})
+                                   extra_options={"x265-params": ":".join(
+                                       p for p in ("lossless=1:log-level=error", cfg.depth_x265_params) if p)})
     return rgb, depth
+
+
+@contextmanager
+def sampled_image_stats(every: int):
+    """While building, LeRobot's streaming encoders update the image stats on every ``every``-th frame.
+
+    Per-frame quantile histograms of colour cost about as much CPU as encoding it. LeRobot's own
+    non-streaming path computes image stats on a sample of each episode's frames (about 100 of 500);
+    ``every = 5`` matches that rate. Only the encoder threads' trackers sample; every other statistic
+    (state, action, forces) is computed on all frames as before.
+    """
+    if every <= 1:
+        yield
+        return
+    from lerobot.datasets import compute_stats
+    from lerobot.datasets.video_utils import _CameraEncoderThread
+
+    base = compute_stats.RunningQuantileStats
+
+    class SampledStats(base):
+        def __init__(self, *args, **kwargs):
+            super().__init__(*args, **kwargs)
+            self._every = every if isinstance(threading.current_thread(), _CameraEncoderThread) else 1
+            self._calls = 0
+
+        def update(self, batch):
+            calls, self._calls = self._calls, self._calls + 1
+            if calls % self._every == 0:
+                super().update(batch)
+
+    compute_stats.RunningQuantileStats = SampledStats
+    try:
+        yield
+    finally:
+        compute_stats.RunningQuantileStats = base

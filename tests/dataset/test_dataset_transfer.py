@@ -87,9 +87,10 @@ def s3_endpoint(tmp_path_factory):
     finally:
         proc.terminate()
         try:
-            proc.wait(timeout=30)
+            proc.wait(timeout=5)  # weed takes ~25 s to drain on SIGTERM; its data is a temporary directory
         except subprocess.TimeoutExpired:
             proc.kill()
+            proc.wait(timeout=10)
         log.close()
 
 
