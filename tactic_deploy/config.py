@@ -7,6 +7,7 @@ Hydra is the configured default. Registered with Hydra's ConfigStore so a mistyp
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Any
 
 from tactic_data.robot import gen3
 from tactic_data.stage import register_schema
@@ -91,6 +92,9 @@ class CostsConfig:
     effort: EffortCostConfig = field(default_factory=EffortCostConfig)
     posture: PostureCostConfig = field(default_factory=PostureCostConfig)
     active_force: ActiveForceCostConfig = field(default_factory=ActiveForceCostConfig)
+    # Sections of cost terms registered by other packages (the world model's goal / force / value terms):
+    # name -> {weight: ..., <its parameters>}, e.g. `+mppi.costs.extra.goal_latent.weight=1.0`.
+    extra: dict[str, Any] = field(default_factory=dict)
 
 
 def _default_action_std() -> list[float]:

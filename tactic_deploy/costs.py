@@ -9,6 +9,7 @@ Terms register by name in :data:`COSTS`; the controller config lists which ones 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from types import SimpleNamespace
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -39,7 +40,13 @@ class CostTerm:
     name = ""
 
     def __init__(self, costs: CostsConfig, dtype: torch.dtype, device: torch.device | str):
-        self.section = getattr(costs, self.name)
+        section = getattr(costs, self.name, None)
+        if section is None:  # a term registered by another package: its section lives in costs.extra
+            section = (costs.extra or {}).get(self.name)
+            if section is None or "weight" not in section:
+                raise ValueError(f"cost term {self.name!r} has no config section: set mppi.costs.extra.{self.name}.weight")
+            section = SimpleNamespace(**{str(k): v for k, v in section.items()})
+        self.section = section
         self.weight = float(self.section.weight)
         self.dtype, self.device = dtype, device
 

@@ -88,3 +88,40 @@ def test_qp_projection_reduces_violations_over_ten_seeds():
                      progress=False)
     without, with_qp = s["table"]["contact_aware"], s["table"]["contact_aware_qp"]
     assert with_qp["violations_mean"] < without["violations_mean"], (without, with_qp)
+
+
+class _DroppedPad:
+    """The simulator, except that pad 5 reads NaN (a dropped skin board) from the 4th control step on."""
+
+    def __init__(self, env):
+        self._env, self._k = env, 0
+
+    def __getattr__(self, name):
+        return getattr(self._env, name)
+
+    def reset(self, **kw):
+        self._k = 0
+        return self._env.reset(**kw)
+
+    def step(self, action):
+        self.commands.append(np.asarray(action, dtype=float))
+        obs, r, term, trunc, info = self._env.step(action)
+        self._k += 1
+        if self._k >= 4:
+            obs = dict(obs, tactile=np.asarray(obs["tactile"], dtype=float).copy())
+            obs["tactile"][5] = np.nan
+        return obs, r, term, trunc, info
+
+
+def test_a_missing_pad_reading_in_closed_loop_holds_and_is_reported():
+    from tactic_data.sim import TacticEnv
+
+    cfg = DeployConfig(mppi=MPPIConfig(), controller=ControllerConfig(), task=_maze(0.5), rrd="", summary="")
+    env = _DroppedPad(TacticEnv(_maze(0.5)))
+    env.__dict__["commands"] = []
+    s = run_episodes(cfg, env=env, progress=False)
+    ep = s["per_episode"][0]
+    assert any("force reading" in reason for reason in ep["holds"]), ep["holds"]
+    assert sum(ep["holds"].values()) >= 7  # every replan after the dropout held
+    moved = [float(np.abs(c).max()) for c in env.commands]
+    assert max(moved[:4]) > 0 and max(moved[4:]) == 0.0  # it moved before, then sent zero velocity only

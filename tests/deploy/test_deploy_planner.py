@@ -7,8 +7,8 @@ import pytest
 import torch
 
 from tactic_data.robot import N_TAXELS, gen3
-from tactic_deploy.config import ControllerConfig, MPPIConfig
-from tactic_deploy.costs import COSTS
+from tactic_deploy.config import ControllerConfig, CostsConfig, MPPIConfig
+from tactic_deploy.costs import COSTS, CostTerm
 from tactic_deploy.mppi import MPPI, GoalPose
 from tactic_deploy.rollout import ROLLOUTS
 from tactic_deploy.sampling import SAMPLERS
@@ -182,11 +182,8 @@ class _LatentRollout:
 
 
 @COSTS.register("test_goal_latent")
-class _GoalLatentCost:
-    name, weight = "test_goal_latent", 2.0
-
-    def __init__(self, costs, dtype, device):
-        pass
+class _GoalLatentCost(CostTerm):
+    name = "test_goal_latent"  # weight from mppi.costs.extra.test_goal_latent
 
     def evaluate(self, rollout, ctx):
         from tactic_deploy.costs import TermCost
@@ -223,7 +220,10 @@ def test_world_model_parts_plug_in_by_registry_without_touching_the_planner():
 
     ctl = ControllerConfig(name="wm", rollout="test_latent", costs=["effort", "test_goal_latent", "test_value"],
                            rescoring="test_top_m")
-    p = MPPI(MPPIConfig(), ctl)
+    with pytest.raises(ValueError, match="mppi.costs.extra.test_goal_latent.weight"):
+        MPPI(MPPIConfig(), ctl)
+    p = MPPI(MPPIConfig(costs=CostsConfig(extra={"test_goal_latent": {"weight": 2.0}})), ctl)
+    assert next(t for t in p.terms if t.name == "test_goal_latent").weight == 2.0
     extras = {"z": p._t([0.0, 0.0]), "z_goal": p._t([0.05, -0.05])}
     r = p.plan(Q, FREE, None, extras)
     assert not r.hold and calls == [(p.cfg.n_particles,)]
