@@ -157,15 +157,16 @@ def run_benchmark(reads: int, baud_rate: int, return_delay_time: int, pair_offse
             })
             with ExoStream(bus, stream_rate_hz) as stream:  # the background reader at its configured rate
                 time.sleep(stream_seconds)
-                h0 = stream.health()
+                h0, c0 = stream.health(), time.process_time()
                 t0 = time.monotonic()
                 time.sleep(stream_seconds)
-                h1 = stream.health()
+                h1, c1 = stream.health(), time.process_time()
                 dt = time.monotonic() - t0
             samples = stream.drain()
             gaps = np.diff([smp.t_ns for smp in samples]) / 1e6
             figures["stream"] = {"rate_hz_configured": stream_rate_hz,
                                  "rate_hz": round((h1.samples - h0.samples) / dt, 1),
+                                 "client_cpu_pct_of_one_core": round(100 * (c1 - c0) / dt, 1),
                                  "failures": h1.failures, "interval_p99_ms": round(float(np.percentile(gaps, 99)), 3),
                                  "timestamps_increasing": bool(np.all(gaps > 0))}
             n = cfg.retries + 1  # enough to defeat every retry of one read

@@ -113,6 +113,11 @@ class ExoBus:
         if not opened:
             raise ExoBusError(f"cannot open {self.cfg.port} at {self.cfg.baud_rate} bps")
         self.port = port
+        if self.cfg.read_block_s > 0:
+            # dynamixel_sdk opens the port with a zero read timeout and polls until the status packet is
+            # in, holding the GIL and a core for the whole reply time; a short blocking read waits in
+            # select() instead, and the SDK's own packet timeout still decides when a reply is missing
+            port.ser.timeout = self.cfg.read_block_s
         try:
             self._check_models()
             self._configure()

@@ -21,6 +21,7 @@ class ExoBusConfig:
     trigger_model: int = ct.MODEL_XL330_M077  # model number the trigger servo must report on PING
     return_delay_time: int = 0  # Return Delay Time register (x2 us) written at connect when different
     retries: int = 2  # extra attempts of a failed read before it is reported as a failure
+    read_block_s: float = 0.002  # serial read timeout: wait for reply bytes in select() (0: the SDK's busy poll)
     trigger_spring_current: int = 0  # >0: trigger in current-based position mode with this goal current (mA) as a return spring
     trigger_spring_position: int = 2048  # goal position (ticks) the spring returns the trigger to
 
