@@ -127,3 +127,11 @@ def test_paired_start_through_the_bus_half_a_radian_away_stays_within_the_step_b
     assert out["approach_max_step_rad"] <= cfg.approach_speed_rad_s / cfg.rate_hz + 1e-12
     assert out["max_step_rad"] <= cfg.max_command_step_rad + 1e-12 and out["within_bounds"]
     assert out["engaged_after_s"] is not None and out["final_error_rad"] < 0.01
+
+
+@pytest.mark.parametrize("block", [0.0, 0.002])
+def test_reads_with_blocking_or_polling_serial_reads(emulator, block):
+    with ExoBus(ExoBusConfig(port=emulator.port, read_block_s=block)) as bus:
+        assert bus.port.ser.timeout == block  # 0: dynamixel_sdk's own busy poll
+        samples = [bus.read() for _ in range(10)]
+    np.testing.assert_allclose(samples[-1].joints, 0.1 * np.arange(7), atol=ct.RAD_PER_TICK)
