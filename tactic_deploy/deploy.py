@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import logging
+import sys
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
@@ -32,6 +33,7 @@ class DeployConfig:
     rrd: str = "deploy_${task.name}.rrd"  # rerun recording ("" for none)
     rrd_paths: int = 16  # sampled tool paths drawn per replan
     summary: str = "deploy_${task.name}.json"  # JSON summary ("" for none)
+    min_success_rate: float = 0.0  # exit with status 1 when the success rate is below this (a demo / CI check)
 
 
 def make_env(cfg: DeployConfig):
@@ -85,6 +87,11 @@ def run(cfg: DeployConfig) -> int:
     summary = run_episodes(cfg)
     brief = {k: v for k, v in summary.items() if k not in ("per_episode", "config")}
     print(json.dumps(brief))
+    if summary["success_rate"] < cfg.min_success_rate:
+        msg = f"success rate {summary['success_rate']:.2f} is below min_success_rate={cfg.min_success_rate:.2f}"
+        log.error(msg)
+        print(f"tactic deploy: {msg}", file=sys.stderr)
+        return 1
     return 0
 
 

@@ -60,6 +60,10 @@ def test_deploy_cli_rejects_a_wrong_type_and_an_unknown_mode(tmp_path):
     res = subprocess.run([TACTIC, "deploy", "mode=sometimes", "task.episode_seconds=0.1", "rrd=", "summary=",
                           f"hydra.run.dir={tmp_path}"], capture_output=True, text=True, timeout=120)
     assert res.returncode != 0 and "lockstep or realtime" in res.stderr
+    # A demo / CI run can demand success: 0.1 s cannot reach the goal, so the exit status says so.
+    res = subprocess.run([TACTIC, "deploy", "task.episode_seconds=0.1", "min_success_rate=1.0", "rrd=", "summary=",
+                          f"hydra.run.dir={tmp_path}"], capture_output=True, text=True, timeout=120)
+    assert res.returncode == 1 and "min_success_rate" in res.stderr
 
 
 def test_realtime_mode_holds_on_a_missed_deadline(tmp_path):
