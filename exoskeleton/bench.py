@@ -116,6 +116,7 @@ def _fault_case(emu: EmulatorProcess, bus: ExoBus, teleop: Teleoperator, fault: 
         sample = bus.read()
     except ExoReadError as exc:
         out["bus_error"] = exc.kind
+        out["sdk_result"] = exc.result
         out["sdk_message"] = exc.detail
         t = bus.clock() + int(0.1e9)  # the next control tick without a fresh sample
         cmd = teleop.step(good, good.joints, t)
@@ -186,7 +187,8 @@ def run_benchmark(reads: int, baud_rate: int, return_delay_time: int, pair_offse
     figures["summary"] = {
         "read_rate_hz": figures["read_rate_hz"], "stream_rate_hz": figures["stream"]["rate_hz"],
         "rate_at_least_200hz": bool(min(figures["read_rate_hz"], figures["stream"]["rate_hz"]) >= 200),
-        "fault_sdk_errors": {f["fault"]: f.get("bus_error", "hardware_error_status") for f in figures["faults"]},
+        "fault_sdk_errors": {f["fault"]: (f"{f['bus_error']} ({f['sdk_result']})" if "bus_error" in f
+                                          else "status alert bit, Hardware Error Status read") for f in figures["faults"]},
         "faults_all_hold": figures["faults_all_hold"],
         "paired_start_max_step_rad": figures["paired_start_live"]["max_step_rad"],
         "paired_start_within_bounds": bool(figures["paired_start_live"]["within_bounds"]

@@ -31,12 +31,14 @@ class ExoBusError(RuntimeError):
 
 
 class ExoReadError(RuntimeError):
-    """A read failed after every retry. ``kind``: timeout, corrupt, status_error or other."""
+    """A read failed after every retry. ``kind``: timeout, corrupt, status_error or other; ``result``: the
+    dynamixel_sdk communication result of the last attempt (e.g. COMM_RX_TIMEOUT = -3001)."""
 
-    def __init__(self, kind: str, detail: str):
+    def __init__(self, kind: str, detail: str, result: int | None = None):
         super().__init__(f"exoskeleton read failed ({kind}): {detail}")
         self.kind = kind
         self.detail = detail
+        self.result = result
 
 
 @dataclass
@@ -245,7 +247,7 @@ class ExoBus:
                 c.other_errors += 1
                 kind, detail = "other", self.ph.getTxRxResult(result)
         c.failures += 1
-        raise ExoReadError(kind, f"{detail} after {self.cfg.retries + 1} attempts")
+        raise ExoReadError(kind, f"{detail} after {self.cfg.retries + 1} attempts", result)
 
     def _sample(self, t_ns: int) -> ExoSample:
         g = self._sync

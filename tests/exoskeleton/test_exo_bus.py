@@ -5,6 +5,7 @@ import time
 
 import numpy as np
 import pytest
+from dynamixel_sdk import COMM_RX_CORRUPT, COMM_RX_TIMEOUT
 
 from exoskeleton import (ENGAGED, HOLD, ExoBus, ExoBusConfig, ExoBusError, ExoCalibration, ExoReadError,
                          ExoStream, RobotLimits, TeleopConfig, Teleoperator)
@@ -70,6 +71,7 @@ def test_persistent_fault_raises_and_teleop_holds(emulator, fault, kind):
         with pytest.raises(ExoReadError) as err:
             bus.read()
         assert err.value.kind == kind and bus.counters.failures == 1
+        assert err.value.result == {"timeout": COMM_RX_TIMEOUT, "corrupt": COMM_RX_CORRUPT}[kind]
         if fault != "crc":
             assert bus.diagnose()[3] != "ok" and bus.diagnose()[2] == "ok"
         # The controller's next tick only has the old sample: it must hold, not reuse it as fresh.
