@@ -1,7 +1,9 @@
 """3d_maze: a wall and pillars between the arm and an end-effector goal pose behind the wall.
 
-The goal lies low and close behind the wall, so the expert reaches over the top and slides its wrist
-and forearm down along the wall's back face: whole-arm contact is part of the task. Success: tool within
+The goal lies low and close behind the wall (the wrist, 4.4-5.4 cm in radius with its pads, ends 0-2 cm
+from the wall's back face), so the arm works against the wall and pillars: whole-arm contact is part of
+the task (the skin and ``f_safe`` violations measure it). The scripted expert reaches over the top and
+comes down just behind the back face without leaning on it. Success: tool within
 ``goal_position_tol`` and ``goal_angle_tol_deg`` of the goal pose. Progress ξ = (tool-to-goal distance,
 tool-to-goal angle).
 """
