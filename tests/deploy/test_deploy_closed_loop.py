@@ -129,3 +129,17 @@ def test_a_missing_pad_reading_in_closed_loop_holds_and_is_reported():
     assert sum(ep["holds"].values()) >= 7  # every replan after the dropout held
     moved = [float(np.abs(c).max()) for c in env.commands]
     assert max(moved[:4]) > 0 and max(moved[4:]) == 0.0  # it moved before, then sent zero velocity only
+
+
+def test_lockstep_is_reproducible_and_an_episode_replays_alone():
+    def run(episodes: int, seed: int) -> list[dict]:
+        cfg = DeployConfig(mppi=MPPIConfig(), controller=ControllerConfig(), task=_maze(0.5), episodes=episodes,
+                           seed=seed, rrd="", summary="")
+        return run_episodes(cfg, progress=False)["per_episode"]
+
+    def outcome(e: dict) -> tuple:
+        return e["seed"], e["final_position_error_m"], e["final_angle_error_rad"], e["max_commanded_velocity_ratio"]
+
+    batch = run(2, 0)
+    assert [outcome(e) for e in batch] == [outcome(e) for e in run(2, 0)]  # same config, same run
+    assert outcome(run(1, 1)[0]) == outcome(batch[1])  # episode 1 alone = episode 1 after episode 0
