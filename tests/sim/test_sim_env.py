@@ -116,6 +116,17 @@ def test_advance_holds_the_command_between_control_steps(maze):
     assert maze.world.reference[0] == pytest.approx(q0 + 0.2 * 0.025, abs=1e-3)
 
 
+def _press_pad(env, kin, k: int, n: np.ndarray) -> np.ndarray:
+    """Move pad ``k`` along its normal ``n`` until it feels 3 N, then hold; pad forces of every step."""
+    Jn = n @ kin.taxel_jacobians[k]
+    cmd = 0.1 * Jn / np.linalg.norm(Jn)
+    forces = [env.observe()["tactile"]]
+    for _ in range(40):
+        obs, *_ = env.step(cmd if forces[-1].max() < 3.0 else np.zeros(7))
+        forces.append(obs["tactile"])
+    return np.array(forces)
+
+
 def test_maze_wall_contact_registers_on_the_touching_pad(maze):
     """Put a pillar beside a forearm pad, push that pad into it, and read the force on that pad only."""
     maze.reset(seed=0)
@@ -131,12 +142,7 @@ def test_maze_wall_contact_registers_on_the_touching_pad(maze):
     m.body_pos[pillar] = p + n_h * (0.025 + 0.01) - [0, 0, 0.35 - 0.015]  # top 1.5 cm above the pad centre
     maze.world.reset_arm(q)
     maze.world.forward()
-    Jn = n @ kin.taxel_jacobians[k]
-    cmd = 0.1 * Jn / np.linalg.norm(Jn)  # moves pad k along its normal
-    forces = [maze.observe()["tactile"]]
-    for _ in range(40):  # press until the pad feels 3 N, then hold
-        obs, *_ = maze.step(cmd if forces[-1].max() < 3.0 else np.zeros(7))
-        forces.append(obs["tactile"])
+    forces = _press_pad(maze, kin, k, n)
     hit = np.max(forces, axis=0)
     assert forces[0][k] < 1e-9  # not touching at the start
     assert hit[k] > 2.0, hit
@@ -186,12 +192,7 @@ def test_arm_pressed_against_the_maze_wall_registers_on_the_touching_pad(maze):
     print(f"pressing pad {k} ({TAXELS[k].frame}, {TAXELS[k].mount}) onto the maze wall")
     n = place_wall(k, 0.01)
     assert not robot_on_wall()  # 1 cm clear of the wall at the start
-    Jn = n @ kin.taxel_jacobians[k]
-    cmd = 0.1 * Jn / np.linalg.norm(Jn)  # moves pad k along its normal
-    forces = [maze.observe()["tactile"]]
-    for _ in range(40):  # press until the pad feels 3 N, then hold
-        obs, *_ = maze.step(cmd if forces[-1].max() < 3.0 else np.zeros(7))
-        forces.append(obs["tactile"])
+    forces = _press_pad(maze, kin, k, n)
     hit = np.max(forces, axis=0)
     assert forces[0].max() < 1e-9
     assert hit[k] > 2.0 and int(np.argmax(hit)) == k, hit.round(2)
