@@ -28,6 +28,10 @@ def run(cfg: SkinBenchConfig) -> int:
     from tactic_data.skin.checks import fault_detection, fuzz, soak
     from tactic_data.skin.config import SkinDriverConfig
 
+    if not cfg.duration_s >= 1.0:
+        raise ValueError(f"duration_s must be at least 1 s (the first 0.5 s of the soak are start-up), got {cfg.duration_s}")
+    if cfg.fuzz_packets < 0:
+        raise ValueError(f"fuzz_packets must be >= 0, got {cfg.fuzz_packets}")
     figures = {"bench": "skin", "cpu_count": os.cpu_count(), "load_avg_1min": round(os.getloadavg()[0], 2)}
     figures["soak"] = soak(cfg.duration_s, SkinDriverConfig(realtime_priority=cfg.realtime_priority), cfg.seed)
     if cfg.faults:
