@@ -104,6 +104,10 @@ def bench(cfg: ExoBenchConfig) -> int:
     from exoskeleton.bench import run_benchmark
     from tactic_data.bench import emit
 
+    if cfg.reads < 10 or cfg.stream_seconds <= 0 or cfg.stream_rate_hz <= 0:
+        raise ValueError(f"reads must be >= 10, stream_seconds and stream_rate_hz > 0 (got reads={cfg.reads}, "
+                         f"stream_seconds={cfg.stream_seconds}, stream_rate_hz={cfg.stream_rate_hz})")
+
     emit(run_benchmark(cfg.reads, cfg.baud_rate, cfg.return_delay_time, cfg.pair_offset_rad, gen3_limits(),
                        cfg.stream_rate_hz, cfg.stream_seconds))
     return 0
