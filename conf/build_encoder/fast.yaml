@@ -12,4 +12,6 @@ depth_preset: ultrafast
 gop: 2
 depth_gop: 20
 streaming: true
+extra_rgb:
+  x264-params: log=0  # x264 logs errors only (no per-episode statistics on stderr)
 image_stats_every: 5  # image stats on every 5th frame (LeRobot's non-streaming path samples ~100 of 500)

@@ -211,6 +211,9 @@ def build(cfg: BuildConfig) -> BuildSummary:
     size = (cfg.width, cfg.height) if cfg.width and cfg.height else None
     if committed:
         _clean_orphans(root, committed)
+    import datasets
+
+    datasets.disable_progress_bars()  # LeRobot's per-episode "Map" bars; ours show the build's progress
     with sampled_image_stats(cfg.encoder.image_stats_every):
         for path in tqdm(todo, desc="build episodes", unit="ep", disable=not cfg.progress):
             size = _build_one(cfg, path, raw_root, root, size, built, refused)

@@ -208,7 +208,11 @@ class Recorder:
         self._last_stamp = {}
         gc.collect()
         gc.freeze()  # what exists now is never scanned again: shorter collector pauses while recording
-        self.pacer.stats = type(self.pacer.stats)(self.period_ns)
+        # Opening the file took wall time the session does not see: session time t is now, and samples
+        # that arrived meanwhile belong to no tick of the episode.
+        self.pacer.start(t)
+        self.exo.drain()
+        self.skin.drain()
         wall_start = time.monotonic()
         success_at = None
         release_at = None

@@ -7,11 +7,13 @@ the same methods. Every sample a source returns is stamped on the session clock 
 
 from __future__ import annotations
 
+import json
 import logging
 import os
 import subprocess
 import sys
 import tempfile
+import threading
 from pathlib import Path
 from typing import Callable
 
@@ -269,12 +271,31 @@ class EmulatedExo:
         self._press_rad = cfg.trigger.press_rad * cfg.trigger.direction
         self._trigger = 0.0
         self._pose = np.zeros(7)
+        self._refused: list[str] = []
+        threading.Thread(target=self._acks, name="exo-emulator-acks", daemon=True).start()
+
+    def _acks(self) -> None:
+        """The emulator acknowledges every pose; read them here so the control tick never waits on them."""
+        out = self.emulator.proc.stdout
+        for line in out:
+            try:
+                reply = json.loads(line)
+            except ValueError:
+                reply = {"ok": False, "error": f"unreadable reply {line!r}"}
+            if not reply.get("ok"):
+                self._refused.append(str(reply.get("error")))
 
     def pose(self, q_robot: np.ndarray, trigger_pressed: bool | None = None) -> None:
+        """The operator holds the leader at ``q_robot`` (robot joint angles) and the trigger pressed or not."""
+        if self._refused:
+            raise RuntimeError(f"exoskeleton emulator refused a pose: {self._refused[0]}")
         if trigger_pressed is not None:
             self._trigger = 1.5 * self._press_rad if trigger_pressed else 0.0
         self._pose = np.asarray(q_robot, float)
-        self.emulator.command({"angles": [*map(float, self.calibration.to_exo(self._pose)), float(self._trigger)]})
+        msg = {"angles": [*map(float, self.calibration.to_exo(self._pose)), float(self._trigger)]}
+        stdin = self.emulator.proc.stdin
+        stdin.write(json.dumps(msg) + "\n")
+        stdin.flush()
 
     def command(self, q_robot, wall_ns: int):
         return self.arm.command(q_robot, wall_ns)
