@@ -8,9 +8,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numpy as np
 import torch
 
-from tactic_data.robot import N_TAXELS, BatchedKinematics
+from tactic_data.robot import N_TAXELS, BatchedKinematics, Kinematics
 
 
 @dataclass
@@ -33,9 +34,10 @@ class ContactState:
         return self.forces[self.active]
 
 
-def contact_state(q: torch.Tensor, forces: torch.Tensor, kinematics: BatchedKinematics, f_min: float,
+def contact_state(q: torch.Tensor, forces: torch.Tensor, kinematics: BatchedKinematics | Kinematics, f_min: float,
                   f_sat: float, f_safe: float, k_max: int) -> ContactState:
-    """Active set, ρ and normal rows from one measurement (q (7,), forces (22,))."""
+    """Active set, ρ and normal rows from one measurement (q (7,), forces (22,)); ``kinematics`` is the
+    torch BatchedKinematics or the Pinocchio Kinematics (the same model, cheaper for one configuration)."""
     if forces.shape != (N_TAXELS,):
         raise ValueError(f"pad forces must have shape ({N_TAXELS},), got {tuple(forces.shape)}")
     if not bool(torch.isfinite(forces).all()):
@@ -43,7 +45,12 @@ def contact_state(q: torch.Tensor, forces: torch.Tensor, kinematics: BatchedKine
     active = torch.nonzero(forces >= f_min).flatten()
     f_active = forces[active]
     rho = (f_active / f_sat).clamp(max=1.0)
-    if active.numel():
+    if active.numel() and isinstance(kinematics, Kinematics):  # one configuration: Pinocchio is ~4x cheaper
+        kin = kinematics.compute(q.detach().double().cpu().numpy())
+        idx = active.cpu().numpy()
+        rows = torch.as_tensor(np.einsum("ki,kij->kj", kin.taxel_normals[idx], kin.taxel_jacobians[idx]),
+                               dtype=q.dtype, device=q.device)  # (K_t, 7)
+    elif active.numel():
         kin = kinematics(q, taxels=active)
         rows = (kin.taxel_normals.unsqueeze(-2) @ kin.taxel_jacobians).squeeze(-2)  # (K_t, 7)
     else:

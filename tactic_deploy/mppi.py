@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from tactic_data.robot import N_TAXELS, BatchedKinematics, gen3
+from tactic_data.robot import N_TAXELS, BatchedKinematics, Kinematics, gen3
 from tactic_deploy.config import ControllerConfig, MPPIConfig
 from tactic_deploy.contacts import ContactState, contact_state
 from tactic_deploy.costs import COSTS, CostTerm, TermCost
@@ -134,6 +134,7 @@ class MPPI:
         self.action_std = self._t(std)
         self.u_max = self._t(gen3.velocity_limits() * cfg.velocity_fraction)
         self.kin = BatchedKinematics(dtype=self.dtype, device=self.device, limits="ignore")
+        self.kin_measured = Kinematics(limits="ignore")  # the measured configuration only (one q: Pinocchio)
         self.rollout_model = ROLLOUTS.build(self.controller.rollout, self.kin, cfg.dt)
         self.sampler = SAMPLERS.build(cfg.sampling.name, cfg.sampling, self.action_std)
         self.terms: list[CostTerm] = [COSTS.build(n, cfg.costs, self.dtype, self.device)
@@ -171,7 +172,7 @@ class MPPI:
         if not bool(torch.isfinite(forces).all()):
             return "force reading contains NaN/inf (a missing pad)"
         s, c = self.cfg.sampling, self.cfg.safety
-        contacts = contact_state(q, forces, self.kin, s.f_min, s.f_sat, c.f_safe, c.k_max)
+        contacts = contact_state(q, forces, self.kin_measured, s.f_min, s.f_sat, c.f_safe, c.k_max)
         if self.posture is None:
             self.posture = q.clone()
         return PlanContext(q=q, forces=forces, contacts=contacts, goal=goal, action_std=self.action_std,

@@ -85,3 +85,14 @@ def test_sigma_min_floor_gives_every_direction_noise():
     u = SAMPLERS.build("contact_aware", cfg, std).sample(torch.zeros(8, 7, dtype=torch.float64), 4000, c,
                                                          torch.Generator().manual_seed(1))
     np.testing.assert_allclose(u[1:].reshape(-1, 7).std(0).numpy(), 0.03, rtol=0.05)
+
+
+def test_pinocchio_and_torch_kinematics_give_the_same_contact_rows():
+    from tactic_data.robot import Kinematics
+
+    f = torch.zeros(N_TAXELS, dtype=torch.float64)
+    f[[3, 9, 14, 21]] = torch.tensor([10.0, 25.0, 40.0, 5.0], dtype=torch.float64)
+    a = contact_state(Q, f, BatchedKinematics(dtype=torch.float64, limits="ignore"), 2.0, 30.0, 20.0, 6)
+    b = contact_state(Q, f, Kinematics(limits="ignore"), 2.0, 30.0, 20.0, 6)
+    assert a.active.tolist() == b.active.tolist() and a.safe.tolist() == b.safe.tolist()
+    torch.testing.assert_close(a.normal_rows, b.normal_rows, atol=1e-9, rtol=0)
