@@ -49,8 +49,9 @@ def run(cfg: MPPIBenchConfig) -> int:
     pressed = free.copy()
     pressed[rng.choice(N_TAXELS, cfg.contacts, replace=False)] = rng.uniform(22.0, 35.0, cfg.contacts)
     t_free = time_calls(lambda: planner.plan(q, free, goal), cfg.repeats)
-    t_contact = time_calls(lambda: planner.plan(q, pressed, goal), cfg.repeats)
-    phases = planner.plan(q, pressed, goal).timings_ms
+    phase_log: list[dict[str, float]] = []
+    t_contact = time_calls(lambda: phase_log.append(planner.plan(q, pressed, goal).timings_ms), cfg.repeats)
+    phases = {k: float(np.median([p[k] for p in phase_log])) for k in phase_log[-1]}  # median per phase
 
     dtype = getattr(torch, cfg.dtype)
     A = torch.tensor(rng.normal(scale=0.3, size=(cfg.projection_constraints, 7)), dtype=dtype)
@@ -67,7 +68,7 @@ def run(cfg: MPPIBenchConfig) -> int:
                 "joint-limit/self-collision/ee-pose/effort/active-force costs + update + select",
         **percentiles(t_free, "plan_free"),
         **percentiles(t_contact, f"plan_{cfg.contacts}contacts"),
-        "plan_contacts_phases_ms": {k: round(v, 3) for k, v in phases.items()},
+        "plan_contacts_phases_p50_ms": {k: round(v, 3) for k, v in phases.items()},
         "projection_actions": cfg.projection_actions, "projection_constraints": cfg.projection_constraints,
         **percentiles(t_proj, "projection_with_setup"),
         **percentiles(t_proj_only, "projection"),
