@@ -78,7 +78,8 @@ def scene_xml(parts: SceneParts, camera: CameraConfig, camera_pos, camera_lookat
     world = ET.SubElement(root, "worldbody")
     ET.SubElement(world, "light", name="sun", directional="true", pos="0 0 3", dir="0.2 0.3 -1",
                   castshadow="false", diffuse="0.6 0.6 0.6")
-    env_geom(world, "background_floor", type="plane", size="3 3 0.1", pos="0 0 -0.001", material="floor")
+    # Coarse render grid (1 m): fine tessellation of the floor costs render time on software GL.
+    env_geom(world, "background_floor", type="plane", size="3 3 1", pos="0 0 -0.001", material="floor")
     R = look_at(camera_pos, camera_lookat)
     # MuJoCo cameras look along -z with +y up: xyaxes = (right, up).
     fovy = np.degrees(2 * np.arctan(camera.height / 2 / focal_px(camera)))
