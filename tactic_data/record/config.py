@@ -43,6 +43,7 @@ class RecordConfig:
     exo_source: str = "emulator"  # exoskeleton backend: emulator (pty, moved by the simulated operator)
     trigger: str = "exo"  # start/stop: exo (trigger handle), auto (headless: start on engage, stop at the end), keyboard (Enter)
     joints_hz: float = 200.0  # robot joint-state sample rate, Hz
+    lookahead_ms: float = 10.0  # physics may run this far ahead of the wall clock within a tick (0 = never ahead)
     operator_band_rad: float = 0.1  # the simulated operator keeps the leader within this of the robot per joint
     trigger_press_s: float = 0.1  # how long the simulated operator holds the trigger for one press
     engage_timeout_s: float = 5.0  # give up on an episode if teleoperation does not engage within this

@@ -139,17 +139,22 @@ class Recorder:
         return out
 
     def _advance(self, t0: int, writer: SessionWriter | None) -> None:
-        """Physics to the end of the tick, stopping at each joint-sample and camera instant."""
+        """Physics to the end of the tick, stopping at each joint-sample and camera instant.
+
+        Each stretch of physics starts when the wall clock is ``lookahead_ms`` before the stretch's end, so
+        the simulation runs at most that far ahead of real time (the skin boards see the forces that early)
+        and a camera render's cost is absorbed before the next tick is due instead of after it."""
         t_end = t0 + self.period_ns
         j_period = int(1e9 / self.cfg.joints_hz)
         cam_ns = 1e9 / self.camera.fps
+        lookahead = int(self.cfg.lookahead_ms * MS)
         t = self.robot.time_ns
         while t < t_end:
             next_j = (t // j_period + 1) * j_period
             k = int(np.floor(t / cam_ns)) + 1
             next_c = int(np.ceil(k * cam_ns / MS)) * MS  # camera instants fall on whole physics steps
             stop = min(next_j, next_c, t_end)
-            self.pacer.wait_until(stop)
+            self.pacer.wait_until(stop - lookahead)
             self.robot.advance_ns(stop - t)
             t = self.robot.time_ns
             self.skin.feed(t, self.robot.pad_forces)
