@@ -83,6 +83,7 @@ def test_ablation_runs_both_arms_and_reports_mean_and_std(tmp_path):
     assert set(s["table"]) == {"contact_aware", "contact_aware_qp"}
     for row in s["table"].values():
         assert len(row["violations"]) == 2 and row["violations_std"] >= 0
+        assert 2.0 < row["max_force_mean_n"] < 150.0  # the plates did press, with bounded (spring-driven) force
     assert json.loads((tmp_path / "a.json").read_text())["seeds"] == 2
 
 
