@@ -17,6 +17,7 @@ class SimBenchConfig:
     physics_seconds: float = 10.0  # simulated seconds for the real-time factor (expert driving the arm)
     frames: int = 60  # timed frames per resolution
     seed: int = 0
+    physics_cores: int = 1  # CPUs the physics measurement is pinned to (0 = leave the affinity alone)
 
 
 def _physics_rtf(env, seconds: float, policy_fn) -> tuple[float, float]:
@@ -46,9 +47,15 @@ def run(cfg: SimBenchConfig) -> int:
     from tactic_data.sim import CameraConfig, TacticEnv, make_expert
 
     env = TacticEnv(cfg.task)
-    rtf_policy, rtf = _physics_rtf(env, cfg.physics_seconds, make_expert)
+    allowed = os.sched_getaffinity(0)
+    pinned = sorted(allowed)[:cfg.physics_cores] if cfg.physics_cores > 0 else sorted(allowed)
+    try:
+        os.sched_setaffinity(0, pinned)  # physics is single-threaded: measure it on one core
+        rtf_policy, rtf = _physics_rtf(env, cfg.physics_seconds, make_expert)
+    finally:
+        os.sched_setaffinity(0, allowed)
     env.close()
-    figures = {"bench": "sim", "task": cfg.task, "cpu_count": os.cpu_count(),
+    figures = {"bench": "sim", "task": cfg.task, "cpu_count": os.cpu_count(), "physics_cores": len(pinned),
                "physics_hz": 1000, "control_hz": 40,
                "physics_rtf": round(rtf, 2), "rtf_with_expert": round(rtf_policy, 2)}
     for w, h in ((320, 240), (640, 480)):
