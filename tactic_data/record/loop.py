@@ -25,7 +25,7 @@ from tqdm import tqdm
 
 from tactic_data.raw import EpisodeInfo, SessionWriter, next_episode_path
 from tactic_data.record.config import PLAYS, RecordConfig
-from tactic_data.record.pacing import Pacer
+from tactic_data.record.pacing import Pacer, monotonic_samples
 from tactic_data.record.sources import CAMERAS, EXOS, ROBOTS, SKINS
 
 log = logging.getLogger(__name__)
@@ -125,17 +125,7 @@ class Recorder:
         return obs, q_op
 
     def _monotonic(self, role: str, samples: list, now: int) -> list:
-        """Samples stamped by their own threads, on the session clock: never after the sim's present (a
-        stall re-anchors the clock) and strictly increasing per stream."""
-        out = []
-        last = self._last_stamp.get(role, -1)
-        for s in samples:
-            t = min(int(s[0]), now)
-            if t <= last:
-                continue
-            out.append((t, *s[1:]))
-            last = t
-        self._last_stamp[role] = last
+        out, self._last_stamp[role] = monotonic_samples(samples, self._last_stamp.get(role, -1), now)
         return out
 
     def _advance(self, t0: int, writer: SessionWriter | None) -> None:

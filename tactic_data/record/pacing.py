@@ -70,3 +70,18 @@ class Pacer:
 
     def tick_done(self, started_wall_ns: int) -> None:
         self.stats.work_ns.append(time.monotonic_ns() - started_wall_ns - self._slept)
+
+
+def monotonic_samples(samples: list, last_ns: int, now_ns: int) -> tuple[list, int]:
+    """Samples a source's own thread stamped on the session clock, made fit for the log: none after the
+    simulation's present ``now_ns`` (clamped: a re-anchored clock can map a sample ahead of it) and strictly
+    increasing after ``last_ns`` (later repeats dropped). Each sample is a tuple whose first item is its
+    stamp. Returns (samples kept, new last stamp)."""
+    out = []
+    for s in samples:
+        t = min(int(s[0]), now_ns)
+        if t <= last_ns:
+            continue
+        out.append((t, *s[1:]))
+        last_ns = t
+    return out, last_ns

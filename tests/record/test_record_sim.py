@@ -161,3 +161,35 @@ def test_record_config_errors_are_clear():
     assert out.returncode != 0 and "play must be one of" in out.stderr
     out = subprocess.run([*TACTIC, "record", "episodes=many"], capture_output=True, text=True, timeout=300)
     assert out.returncode != 0 and "episodes" in out.stderr
+
+
+@pytest.mark.slow
+def test_headless_keyboard_trigger_starts_the_episode_on_enter(tmp_path):
+    cmd = [*TACTIC, "record", f"raw={tmp_path / 'raw'}", "episodes=1", "episode_seconds=2", "trigger=keyboard",
+           "play=random", "build_after=false", "progress=false", f"hydra.run.dir={tmp_path / 'hydra'}"]
+    out = subprocess.run(cmd, input="\n", capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr[-4000:]
+    s = read_session(tmp_path / "raw" / "episode_000000.mcap")
+    assert s.complete and s.episode.extra["trigger"] == "keyboard" and s.episode.play == "random"
+    # no Enter: the recording never starts, and says so
+    out = subprocess.run(cmd[:-1] + [f"hydra.run.dir={tmp_path / 'hydra2'}", "engage_timeout_s=1"], input="",
+                         capture_output=True, text=True, timeout=300)
+    assert out.returncode != 0 and "recording did not start" in out.stderr
+
+
+@pytest.mark.slow
+def test_bench_record_prints_ticks_drops_lateness_and_realtime_factor_as_json():
+    import json
+
+    out = subprocess.run([*TACTIC, "bench", "record", "seconds=3"], capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr[-4000:]
+    fig = json.loads(out.stdout.strip().splitlines()[-1])
+    # the task's time limit counts from the scene reset; pairing and the trigger press take a few ticks
+    assert fig["bench"] == "record" and 100 <= fig["ticks"] <= 120
+    assert fig["ticks"] == pytest.approx(fig["episode_s"] * 40, abs=1)
+    for key in ("dropped_ticks", "lateness_p50_ms", "lateness_p99_ms", "lateness_max_ms", "tick_work_p99_ms",
+                "realtime_factor", "ticks_per_s", "raw_mb_per_s"):
+        assert isinstance(fig[key], (int, float)), key
+    assert 0 < fig["realtime_factor"] <= 1.05
+    assert fig["streams"]["joints"]["rate_hz"] == pytest.approx(200, rel=0.02)
+    assert fig["streams"]["rgb"]["rate_hz"] == pytest.approx(60, rel=0.05)
