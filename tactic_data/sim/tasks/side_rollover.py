@@ -105,11 +105,15 @@ class SideRolloverTask(ManikinTask):
     def random_play(self, env):
         from tactic_data.sim.policies import RandomPlay
 
+        # Around the near flank with the expert's wrist orientation (laid along the body), some targets
+        # near the expert's own approach and contact poses: it touches and nudges the chest, rarely rolls it.
+        expert = RolloverPusher(self, env.world, self.tracker, 0.0)
         p, _ = self.torso_pose(env.world)
-        lo = np.array([p[0] - 0.25, p[1] - 0.3, BED_TOP + 0.12])
-        hi = np.array([p[0] + 0.05, p[1] + 0.3, BED_TOP + 0.45])
-        nominal = [gen3.homogeneous(DOWN, [p[0] - 0.17, p[1], BED_TOP + 0.2])]
-        return RandomPlay(self.tracker, env.np_random_policy, lo, hi, DOWN, nominal=nominal)
+        lo = np.array([p[0] - 0.30, p[1] - 0.25, BED_TOP + 0.08])
+        hi = np.array([p[0] - 0.05, p[1] + 0.25, BED_TOP + 0.40])
+        nominal = [gen3.homogeneous(expert.R_tool, expert.clear),
+                   gen3.homogeneous(expert.R_tool, expert.contact_target(env.world))]
+        return RandomPlay(self.tracker, env.np_random_policy, lo, hi, expert.R_tool, nominal=nominal)
 
 
 class RolloverPusher:
@@ -141,11 +145,16 @@ class RolloverPusher:
         self.phase = 0
         self.lead_now = 0.0
 
+    def contact_target(self, world: World, lead: float = 0.0) -> np.ndarray:
+        """Tool position that puts the wrist pads on the material push point, turned ``lead`` further."""
+        p, R = self.task.torso_pose(world)
+        pads = p + Rotation.from_rotvec(lead * self.along).apply(R @ self.pads_local)
+        return pads + 0.115 * self.along
+
     def __call__(self, obs: dict) -> np.ndarray:
         q = np.asarray(obs["q"], float)
         tool = self.tracker.tool_pose(q)[:3, 3]
         turn = float(obs["progress"][0])
-        p, R = self.task.torso_pose(self.world)
         if self.phase == 0:  # above the approach point
             target = self.clear + [0.0, 0.0, 0.15]
             if np.linalg.norm(tool - target) < 0.03:
@@ -157,6 +166,5 @@ class RolloverPusher:
         if self.phase == 2:  # carry the flank round; stop leading once the turn is reached
             want = self.lead if turn < self.target_turn else 0.0
             self.lead_now += float(np.clip(want - self.lead_now, -0.01, 0.01))
-            pads = p + Rotation.from_rotvec(self.lead_now * self.along).apply(R @ self.pads_local)
-            target = pads + 0.115 * self.along
+            target = self.contact_target(self.world, self.lead_now)
         return self.tracker(q, gen3.homogeneous(self.R_tool, target), forces=obs.get("tactile"))
