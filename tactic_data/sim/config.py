@@ -72,7 +72,7 @@ class ManikinConfig:
     """The jointed manikin: human-proportioned, light (a training manikin), damped and sprung joints."""
 
     scale: float = 1.0  # uniform size scale of every segment
-    mass_scale: float = 0.4  # multiplies every segment mass (total 3.2 kg at 0.4: a light training manikin)
+    mass_scale: float = 0.4  # multiplies every segment mass (8.3 kg at 1, 3.3 kg at 0.4: a light training manikin)
     joint_stiffness: float = 0.2  # N·m/rad, passive stiffness of every manikin joint
     joint_damping: float = 0.3  # N·m·s/rad, passive damping of every manikin joint
     friction: float = 1.5  # sliding friction of the trunk and head on the bed (an anti-slip mattress cover)

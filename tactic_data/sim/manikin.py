@@ -2,9 +2,10 @@
 
 Manikin frame (the torso body): y along the body towards the head, z out of the chest (up when supine),
 x to the manikin's left, which faces away from the robot at yaw 0. Segments are capsules (a sphere for
-the head) with light but human-proportioned masses (7.9 kg at ``mass_scale`` 1); every joint is a hinge
-with passive stiffness and damping. The torso's centre of mass sits 3 cm below its axis, so the body
-rests supine and rolls back when released. The manikin does not collide with itself (its segments
+the head) with light but human-proportioned masses (8.3 kg at ``mass_scale`` 1, 3.3 kg at the default
+0.4); every joint is a hinge with passive stiffness and damping. The torso's centre of mass sits 3 cm
+below its axis, so the body rests supine and rolls back when released. The trunk grips the mattress
+(``friction``), the limbs slide on the sheet (``limb_friction``). The manikin does not collide with itself (its segments
 overlap at the joints), only with the bed and the robot.
 
 Joints: ``neck`` (head roll about the body axis), ``lumbar`` (pelvis roll), ``{near,far}_shoulder``
@@ -110,8 +111,8 @@ class ManikinBuilder:
         self._joint(upper, f"{side}_shoulder", (0, 0, sign), -10, 100)
         drop = TORSO_RADIUS * s - r + pz * s
         lat = sign * (ARM_LATERAL - px) * s  # the arm's axis lies 0.165 m beside the body axis
-        self._geom(upper, f"{side}_upper_arm", limb=True, type="capsule", fromto=_f(lat, 0, -drop, lat, -0.27 * s, -drop),
-                   size=f"{r:g}", mass=f"{0.3 * m:g}")
+        self._geom(upper, f"{side}_upper_arm", limb=True, type="capsule",
+                   fromto=_f(lat, 0, -drop, lat, -0.27 * s, -drop), size=f"{r:g}", mass=f"{0.3 * m:g}")
         self._marker(upper, f"{side}_upper_arm", (lat, -0.14 * s, r + 0.002 - drop))
         fore = ET.SubElement(upper, "body", name=f"manikin_{side}_forearm", pos=_f(lat, -0.29 * s, -drop))
         self._joint(fore, f"{side}_elbow", (0, 0, -sign), -5, 120, stiffness=max(self.cfg.joint_stiffness, 2.0))

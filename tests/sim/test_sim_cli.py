@@ -31,8 +31,8 @@ def test_tactic_sim_runs_an_expert_maze_episode_and_writes_an_rrd(tmp_path):
     assert summary == {"task": "maze", "policy": "expert", "episodes": 1, "successes": 1, "seeds": [0, 0],
                        "seeds_failed": []}
     paths = set(RrdReader(rrd).store().schema().entity_paths())
-    assert {"/camera/rgb", "/camera/depth", "/camera/segmentation", f"/skin/{TAXEL_NAMES[0]}", f"/skin/{TAXEL_NAMES[21]}",
-            "/progress/goal_distance_m", "/joints/q/1"} <= paths, sorted(paths)
+    assert {"/camera/rgb", "/camera/depth", "/camera/segmentation", f"/skin/{TAXEL_NAMES[0]}",
+            f"/skin/{TAXEL_NAMES[21]}", "/progress/goal_distance_m", "/joints/q/1"} <= paths, sorted(paths)
     assert any(p.startswith("/world/robot") for p in paths), sorted(paths)
 
 
