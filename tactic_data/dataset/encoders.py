@@ -45,10 +45,14 @@ def lerobot_encoders(cfg: EncoderConfig):
         rgb = RGBEncoderConfig(**kw)
     depth = None
     if cfg.depth_preset:
-        # x265's lossless mode, as LeRobot's default, without its per-episode info lines on stderr.
+        # x265's lossless mode, as LeRobot's default, without its per-episode info lines on stderr, and
+        # without B-frames: with keyframes sparser than LeRobot's g=2, x265's open-GOP B-frames put leading
+        # pictures before a keyframe in display order, and PyAV's keyframe seek then skips them (a query
+        # for 0.45 s decodes from 0.5 s on and LeRobot raises FrameTimestampError).
         depth = DepthEncoderConfig(preset=cfg.depth_preset, g=cfg.depth_gop or cfg.gop,
                                    extra_options={"x265-params": ":".join(
-                                       p for p in ("lossless=1:log-level=error", cfg.depth_x265_params) if p)})
+                                       p for p in ("lossless=1:log-level=error:bframes=0", cfg.depth_x265_params)
+                                       if p)})
     return rgb, depth
 
 
