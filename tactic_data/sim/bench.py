@@ -4,16 +4,19 @@ from __future__ import annotations
 
 import os
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
+from omegaconf import MISSING
 
 from tactic_data.stage import QUIET, hydra_stage
 
 
 @dataclass
 class SimBenchConfig:
-    task: str = "maze"  # task whose scene is simulated (maze, side_rollover, limb_repositioning)
+    defaults: list[Any] = field(default_factory=lambda: [{"task": "maze"}, "_self_"])
+    task: Any = MISSING  # task group option whose scene is simulated: maze, side_rollover, limb_repositioning
     physics_seconds: float = 10.0  # simulated seconds for the real-time factor (expert driving the arm)
     frames: int = 60  # timed frames per resolution
     seed: int = 0
@@ -55,7 +58,7 @@ def run(cfg: SimBenchConfig) -> int:
     finally:
         os.sched_setaffinity(0, allowed)
     env.close()
-    figures = {"bench": "sim", "task": cfg.task, "cpu_count": os.cpu_count(), "physics_cores": len(pinned),
+    figures = {"bench": "sim", "task": env.task.name, "cpu_count": os.cpu_count(), "physics_cores": len(pinned),
                "physics_hz": 1000, "control_hz": 40,
                "physics_rtf": round(rtf, 2), "rtf_with_expert": round(rtf_policy, 2)}
     for w, h in ((320, 240), (640, 480)):

@@ -63,8 +63,9 @@ def scene_xml(parts: SceneParts, camera: CameraConfig, camera_pos, camera_lookat
     ET.SubElement(root, "statistic", extent="2", center="0.5 0 0.3")  # fixes znear/zfar in metres below
     visual = ET.SubElement(root, "visual")
     ET.SubElement(visual, "global", offwidth=str(max(camera.width, 640)), offheight=str(max(camera.height, 480)))
-    # No shadows and no multisampling: they dominate software-EGL render time.
-    ET.SubElement(visual, "quality", shadowsize="0", offsamples="0")
+    # No shadows and no multisampling: they dominate software-EGL render time. Curved geoms with 16
+    # slices x 8 stacks (MuJoCo's default 28 x 16 costs ~35 % more; the depth of a 0.11 m chord is off <= 2 mm).
+    ET.SubElement(visual, "quality", shadowsize="0", offsamples="0", numslices="16", numstacks="8")
     ET.SubElement(visual, "map", znear="0.02", zfar="5")  # x extent 2: 0.04 m .. 10 m
     ET.SubElement(visual, "headlight", ambient="0.35 0.35 0.35", diffuse="0.5 0.5 0.5", specular="0 0 0")
     asset = ET.SubElement(root, "asset")
