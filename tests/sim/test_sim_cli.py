@@ -54,11 +54,11 @@ def test_tactic_sim_refuses_bad_input(tmp_path):
 
 
 def test_bench_sim_prints_one_json_line(tmp_path):
-    out = _tactic("bench", "sim", "physics_seconds=1", "frames=3", cwd=tmp_path)
+    out = _tactic("bench", "sim", "task=side_rollover", "physics_seconds=1", "frames=3", cwd=tmp_path)
     assert out.returncode == 0, out.stderr[-3000:]
     (figures,) = _json_lines(out.stdout)
     assert figures["bench"] == "sim" and figures["physics_rtf"] > 0 and figures["rtf_with_expert"] > 0
-    assert figures["physics_cores"] == 1
+    assert figures["physics_cores"] == 1 and figures["task"] == "side_rollover"
     for res in ("320x240", "640x480"):
         for kind in ("rgbd", "rgbd_seg"):
             assert figures[f"render_{res}_{kind}_p50_ms"] > 0
