@@ -9,6 +9,7 @@ decodes only the frames the 40 Hz grid picks.
 from __future__ import annotations
 
 import logging
+import struct
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -116,6 +117,76 @@ class RawSession:
         return self.streams[role]
 
 
+class _Stamp:
+    __slots__ = ("sec", "nanosec")
+
+    def __init__(self, sec: int, nanosec: int):
+        self.sec, self.nanosec = sec, nanosec
+
+
+class _Header:
+    __slots__ = ("stamp", "frame_id")
+
+    def __init__(self, stamp: _Stamp, frame_id: str):
+        self.stamp, self.frame_id = stamp, frame_id
+
+
+class _CompressedImage:
+    """sensor_msgs/msg/CompressedImage, the image bytes left in the chunk's buffer (no copy)."""
+
+    __slots__ = ("header", "format", "data")
+
+    def __init__(self, header, fmt, data):
+        self.header, self.format, self.data = header, fmt, data
+
+
+class _Image:
+    """sensor_msgs/msg/Image, the pixel bytes left in the chunk's buffer (no copy)."""
+
+    __slots__ = ("header", "height", "width", "encoding", "is_bigendian", "step", "data")
+
+    def __init__(self, header, height, width, encoding, is_bigendian, step, data):
+        self.header, self.height, self.width, self.encoding = header, height, width, encoding
+        self.is_bigendian, self.step, self.data = is_bigendian, step, data
+
+
+def _fast_image(schema: str, data: bytes):
+    """Decode an Image / CompressedImage message's CDR (little-endian) without copying its pixels:
+    a long session holds thousands of frames, and the generic decoder copies each one. Returns None
+    for anything it does not handle (big-endian CDR), which then goes through the generic decoder."""
+    if data[:2] != b"\x00\x01":  # encapsulation: CDR little-endian
+        return None
+    view = memoryview(data)
+    u32 = struct.Struct("<I").unpack_from
+    pos = 4
+
+    def align(p: int, n: int) -> int:
+        return p + (-(p - 4) % n)
+
+    def string(p: int) -> tuple[str, int]:
+        p = align(p, 4)
+        n = u32(data, p)[0]
+        return bytes(view[p + 4: p + 4 + n]).rstrip(b"\x00").decode(), p + 4 + n
+
+    sec, nsec = struct.unpack_from("<iI", data, pos)
+    frame_id, pos = string(pos + 8)
+    header = _Header(_Stamp(sec, nsec), frame_id)
+    if schema == schemas.COMPRESSED_IMAGE:
+        fmt, pos = string(pos)
+        pos = align(pos, 4)
+        n = u32(data, pos)[0]
+        return _CompressedImage(header, fmt, view[pos + 4: pos + 4 + n])
+    pos = align(pos, 4)
+    height, width = struct.unpack_from("<II", data, pos)
+    encoding, pos = string(pos + 8)
+    big = data[pos]
+    pos = align(pos + 1, 4)
+    step = u32(data, pos)[0]
+    pos += 4
+    n = u32(data, pos)[0]
+    return _Image(header, height, width, encoding, big, step, view[pos + 4: pos + 4 + n])
+
+
 def _ns(stamp) -> int:
     return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
 
@@ -171,6 +242,12 @@ def read_session(path: str | Path, topics: TopicMap | None = None, roles: tuple[
             if role is None or (roles is not None and role not in roles):
                 continue
             schema = schemas_by_id.get(ch.schema_id)
+            if role in ("rgb", "depth") and ch.message_encoding == "cdr" and schema is not None \
+                    and schema.name in (schemas.IMAGE, schemas.COMPRESSED_IMAGE):
+                msg = _fast_image(schema.name, rec.data)
+                if msg is not None:
+                    raw.setdefault(role, []).append((rec.log_time, schema.name, msg))
+                    continue
             decoder = factory.decoder_for(ch.message_encoding, schema)
             if decoder is None:
                 raise RawSessionError(path, f"topic {ch.topic}: cannot decode encoding {ch.message_encoding!r}")

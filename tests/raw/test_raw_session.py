@@ -152,3 +152,51 @@ def test_kill_9_mid_episode_loses_only_the_unflushed_tail(tmp_path):
         assert make_reader(f).get_summary().statistics.message_count > 0
     with pytest.raises(RawSessionError, match="never overwritten"):
         recover(path)
+
+
+def test_fast_image_decoding_equals_the_generic_ros2_decoder(tmp_path):
+    """Images are read without the generic CDR decoder (it copies every frame); both must agree, for our
+    CompressedImage/16UC1 files and for Image messages with odd-length strings (CDR alignment)."""
+    from mcap.records import Channel, Message, Schema
+    from mcap.stream_reader import StreamReader
+    from mcap_ros2.writer import Writer as Ros2Writer
+
+    from tactic_data.raw import schemas
+    from tactic_data.raw.reader import _fast_image
+
+    path = tmp_path / "images.mcap"
+    with open(path, "wb") as f:
+        w = Ros2Writer(f)
+        img = w.register_msgdef(schemas.IMAGE, schemas.msgdef(schemas.IMAGE))
+        comp = w.register_msgdef(schemas.COMPRESSED_IMAGE, schemas.msgdef(schemas.COMPRESSED_IMAGE))
+        rng = np.random.default_rng(0)
+        for i, (frame_id, enc) in enumerate([("c", "rgb8"), ("cam_optical", "16UC1"), ("ab", "bgra8"), ("", "mono16")]):
+            hdr = {"stamp": {"sec": 3 + i, "nanosec": 123456789 - i}, "frame_id": frame_id}
+            data = rng.integers(0, 256, 5 * 7 + i, dtype=np.uint8).tobytes()
+            w.write_message("/img", img, {"header": hdr, "height": 5, "width": 7, "encoding": enc,
+                                          "is_bigendian": i % 2, "step": 7 + i, "data": data}, log_time=i)
+            w.write_message("/comp", comp, {"header": hdr, "format": enc + " png"[: i + 1], "data": data}, log_time=i)
+        w.finish()
+    session = tmp_path / "session.mcap"
+    write_synthetic_session(session, SyntheticStreams(seconds=0.3, jitter_ms=0.0))
+    factory = DecoderFactory()
+    for p in (path, session):
+        found, channels, n = {}, {}, 0
+        for rec in StreamReader(str(p)).records:
+            if isinstance(rec, Schema):
+                found[rec.id] = rec
+            elif isinstance(rec, Channel):
+                channels[rec.id] = rec
+            elif isinstance(rec, Message):
+                schema = found[channels[rec.channel_id].schema_id]
+                if schema.name not in (schemas.IMAGE, schemas.COMPRESSED_IMAGE):
+                    continue
+                a, b = factory.decoder_for("cdr", schema)(rec.data), _fast_image(schema.name, rec.data)
+                assert (b.header.stamp.sec, b.header.stamp.nanosec, b.header.frame_id) == \
+                    (a.header.stamp.sec, a.header.stamp.nanosec, a.header.frame_id)
+                assert bytes(b.data) == bytes(a.data)
+                for k in ("format", "height", "width", "encoding", "is_bigendian", "step"):
+                    if hasattr(a, k):
+                        assert getattr(b, k) == getattr(a, k), k
+                n += 1
+        assert n >= 8
