@@ -16,7 +16,6 @@ PLANNED: dict[str, str] = {
     "label": "add proximity masks and progress labels to a dataset",
     "train-wm": "train the latent world model and its draft model",
     "train-iql": "train the goal-conditioned IQL value on world-model latents",
-    "viz": "draw an episode or a run in rerun",
 }
 
 
