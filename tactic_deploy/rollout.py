@@ -58,7 +58,7 @@ class KinematicRollout(RolloutModel):
             tool = self.kin.tool_pose(q)
             dxn = q.new_zeros(*q.shape[:2], 0)
         else:
-            kin = self.kin(q, taxels=contacts.active)
+            kin = self.kin(q, taxels=contacts.active, links=False, tool_jacobian=False)
             tool = kin.tool_pose
             rows = (kin.taxel_normals.unsqueeze(-2) @ kin.taxel_jacobians).squeeze(-2)  # (N, H, K, 7)
             # Step i moves with the rows at its start: the measured ones for i = 1, the rollout's after.

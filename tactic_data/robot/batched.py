@@ -118,19 +118,30 @@ class BatchedKinematics(torch.nn.Module):
 
     # -- public API ----------------------------------------------------------------------------------
     def forward(self, q: torch.Tensor, jacobians: bool = True,
-                taxels: Sequence[int] | torch.Tensor | None = None) -> KinematicsResult:
-        """Everything at once; ``taxels`` selects a subset of pads (indices into TAXELS)."""
+                taxels: Sequence[int] | torch.Tensor | None = None, links: bool = True,
+                tool_jacobian: bool = True) -> KinematicsResult:
+        """Everything at once; ``taxels`` selects a subset of pads (indices into TAXELS).
+
+        ``links=False`` leaves ``link_poses`` out (None) and ``tool_jacobian=False`` the tool Jacobian, for
+        callers such as planner rollouts that need only the tool pose and the pads' rows.
+        """
         qf, batch = self._prepare(q)
         R, p = self._chain(qf)
         tool_R, tool_p = self._tool(R, p)
         B = qf.shape[0]
         flat = torch.cat([R.reshape(-1, B), p.reshape(-1, B)])  # (96, B)
-        geo = (self.pad_matrix @ flat).view(2, len(TAXELS), 3, B)  # positions, normals
-        x, n = geo[0], geo[1]
         mask = self.taxel_joint_mask
+        W = self.pad_matrix
+        n_pads = len(TAXELS)
         if taxels is not None:
-            idx = torch.as_tensor(taxels, device=x.device, dtype=torch.long)
-            x, n, mask = x[idx], n[idx], mask[idx]
+            idx = torch.as_tensor(taxels, device=W.device, dtype=torch.long)
+            mask = mask[idx]
+            # Only the selected pads' rows of the geometry matrix: [positions; normals] of K pads.
+            rows = W.view(2, n_pads, 3, -1)[:, idx]
+            n_pads = len(idx)
+            W = rows.reshape(2 * n_pads * 3, -1)
+        geo = (W @ flat).view(2, n_pads, 3, B)  # positions, normals
+        x, n = geo[0], geo[1]
 
         taxel_J = tool_J = None
         if jacobians:
@@ -142,10 +153,11 @@ class BatchedKinematics(torch.nn.Module):
                 torch.mul(zc[:, :, b_], xc[:, :, c_], out=J[:, a])
                 J[:, a].addcmul_(zc[:, :, c_], xc[:, :, b_], value=-1.0).sub_(w[None, :, a])
             taxel_J = self._batch_first(J.mul_(mask), batch)  # (..., K, 3, 7)
-            lin = torch.linalg.cross(z, tool_p[None] - o, dim=1)  # (7, 3, B)
-            tool_J = self._batch_first(torch.cat([lin, z], dim=1).transpose(0, 1), batch)  # (..., 6, 7)
+            if tool_jacobian:
+                lin = torch.linalg.cross(z, tool_p[None] - o, dim=1)  # (7, 3, B)
+                tool_J = self._batch_first(torch.cat([lin, z], dim=1).transpose(0, 1), batch)  # (..., 6, 7)
         return KinematicsResult(
-            link_poses=self._batch_first(self._homogeneous(R, p), batch),
+            link_poses=self._batch_first(self._homogeneous(R, p), batch) if links else None,
             tool_pose=self._batch_first(self._homogeneous(tool_R, tool_p), batch),
             taxel_positions=self._batch_first(x, batch),
             taxel_normals=self._batch_first(n, batch),

@@ -19,7 +19,7 @@ from tactic_data.robot.urdf import gen3_urdf_path
 class KinematicsResult:
     """Every quantity in the base frame. Shapes for a batch shape ``B`` (empty for one configuration)."""
 
-    link_poses: np.ndarray | torch.Tensor  # (*B, 8, 4, 4) base_link .. bracelet_link
+    link_poses: np.ndarray | torch.Tensor | None  # (*B, 8, 4, 4) base_link .. bracelet_link (None: not asked)
     tool_pose: np.ndarray | torch.Tensor  # (*B, 4, 4)
     taxel_positions: np.ndarray | torch.Tensor  # (*B, K, 3)
     taxel_normals: np.ndarray | torch.Tensor  # (*B, K, 3) outward unit normals

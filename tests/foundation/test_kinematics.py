@@ -62,6 +62,18 @@ def test_any_batch_shape_float32_and_taxel_subsets():
     torch.testing.assert_close(single.tool_pose, ref.tool_pose[0])
 
 
+def test_lean_evaluation_for_rollouts_gives_the_same_pads_and_omits_what_was_not_asked():
+    """Planner rollouts ask only for the tool pose and a few pads' rows (links=False, tool_jacobian=False)."""
+    q = torch.from_numpy(random_q(50, seed=9))
+    kin = BatchedKinematics(dtype=torch.float64)
+    full = kin(q)
+    lean = kin(q, taxels=[16, 2, 9], links=False, tool_jacobian=False)
+    assert lean.link_poses is None and lean.tool_jacobian is None
+    torch.testing.assert_close(lean.tool_pose, full.tool_pose, atol=0, rtol=0)
+    for name in ("taxel_positions", "taxel_normals", "taxel_jacobians"):
+        torch.testing.assert_close(getattr(lean, name), getattr(full, name)[:, [16, 2, 9]], atol=1e-12, rtol=0)
+
+
 @pytest.mark.parametrize("bad", [torch.zeros(6), torch.zeros(3, 8), torch.zeros(())])
 def test_wrong_shapes_are_refused(bad):
     with pytest.raises(ValueError, match=r"shape \(\.\.\., 7\)"):
