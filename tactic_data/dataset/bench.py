@@ -57,6 +57,14 @@ def run(cfg: BuildBenchConfig) -> int:
                    "width": cfg.width, "height": cfg.height, "cores": len(os.sched_getaffinity(0)),
                    "raw_mb": round(sum(p.stat().st_size for p in raw.iterdir()) / 1e6, 2),
                    "synthetic_write_s": round(t_raw, 2)}
+        # Untimed warm-up: the first build in a process imports LeRobot's stack (torch, torchvision, datasets:
+        # several seconds), which would otherwise be charged to whichever preset runs first.
+        warm = Path(tmp) / "warm"
+        write_synthetic_session(warm / "episode_000000.mcap",
+                                SyntheticStreams(seconds=1.0, width=cfg.width, height=cfg.height, seed=99))
+        for name in cfg.encoders:
+            build(BuildConfig(raw=str(warm), repo_id=f"warm/{name}", root=str(Path(tmp) / f"warm_{name}"),
+                              progress=False, encoder=_encoder(name)))
         for name in cfg.encoders:
             enc = _encoder(name)
             s = build(BuildConfig(raw=str(raw), repo_id=f"bench/{name}", root=str(Path(tmp) / name), progress=False,

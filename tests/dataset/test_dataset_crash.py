@@ -52,3 +52,17 @@ def test_kill_9_during_build_keeps_committed_episodes_and_rerun_resumes(tmp_path
     ds = LeRobotDataset("test/crash", root=root)
     assert ds.meta.total_episodes == 4
     assert validate(root) == []
+
+
+def test_bench_build_prints_both_presets_and_their_ratio_as_json():
+    import json
+
+    out = subprocess.run([sys.executable, "-m", "tactic_data.cli", "bench", "build", "episodes=1", "seconds=2"], capture_output=True, text=True,
+                         timeout=600)
+    assert out.returncode == 0, out.stderr[-4000:]
+    fig = json.loads(out.stdout.strip().splitlines()[-1])
+    assert fig["bench"] == "build" and fig["width"] == 320 and fig["height"] == 240 and fig["cores"] <= 2
+    for preset in ("lerobot", "fast"):
+        assert fig[f"{preset}_realtime_factor"] > 0 and fig[f"{preset}_frames_per_s"] > 0
+    assert fig["fast_over_lerobot"] == pytest.approx(fig["fast_realtime_factor"] / fig["lerobot_realtime_factor"],
+                                                     rel=0.02)
