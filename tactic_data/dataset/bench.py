@@ -67,8 +67,16 @@ def run(cfg: BuildBenchConfig) -> int:
                               progress=False, encoder=_encoder(name)))
         for name in cfg.encoders:
             enc = _encoder(name)
+            cpu0, main0 = time.process_time(), time.thread_time()
             s = build(BuildConfig(raw=str(raw), repo_id=f"bench/{name}", root=str(Path(tmp) / name), progress=False,
                                   encoder=enc))
+            cpu, main = time.process_time() - cpu0, time.thread_time() - main0
+            # CPU seconds are what the build costs whatever else runs: on an otherwise idle machine its wall time is
+            # at least max(main thread, all threads / cores), so this bounds the real-time factor from above.
+            figures[f"{name}_cpu_s"] = round(cpu, 2)
+            figures[f"{name}_main_thread_cpu_s"] = round(main, 2)
+            cores = len(os.sched_getaffinity(0))
+            figures[f"{name}_cpu_bound_realtime_factor"] = round(s.episode_seconds / max(main, cpu / cores, 1e-9), 2)
             figures[f"{name}_seconds"] = round(s.seconds, 2)
             figures[f"{name}_realtime_factor"] = round(s.realtime_factor, 2)
             figures[f"{name}_frames_per_s"] = round(s.frames / s.seconds, 1)
