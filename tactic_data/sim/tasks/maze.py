@@ -14,6 +14,8 @@ from xml.etree import ElementTree as ET
 
 import numpy as np
 
+from scipy.spatial.transform import Rotation
+
 from tactic_data.robot import gen3
 from tactic_data.sim.config import MazeTaskConfig
 from tactic_data.sim.ik import ToolTracker, angle_between
@@ -25,6 +27,7 @@ WALL_HALF_WIDTH = 0.45  # m, along y: too wide to go around
 WALL_HALF_HEIGHT = 0.35  # m; the wall's z is set so its top is at the sampled height
 PILLAR_RADIUS = 0.025
 PILLAR_HALF_HEIGHT = 0.35
+PAD_REACH = 0.051  # m, farthest a wrist pad reaches from the tool axis (flat pads tangent to the ring)
 #: Start configuration seed for IK: Kinova's "home" (tool forward) bent towards the start pose.
 HOME = np.deg2rad([0.0, 15.0, 180.0, -130.0, 0.0, 55.0, 90.0])
 DOWN = np.diag([1.0, -1.0, -1.0])  # tool z axis pointing down
@@ -123,9 +126,7 @@ class MazeTask(Task):
         ]
 
     def expert(self, env):
-        from tactic_data.sim.policies import WaypointFollower
-
-        return WaypointFollower(self.tracker, self.waypoints(), tolerance=0.02)
+        return WallSlider(self)
 
     def random_play(self, env):
         from tactic_data.sim.policies import RandomPlay
@@ -134,3 +135,74 @@ class MazeTask(Task):
         lo = np.array([self.wall_x - 0.15, g[1] - 0.25, self.wall_top - 0.05])
         hi = np.array([g[0] + 0.08, g[1] + 0.25, self.wall_top + 0.25])
         return RandomPlay(self.tracker, env.np_random_policy, lo, hi, self.goal[:3, :3], nominal=self.waypoints())
+
+
+class WallSlider:
+    """Expert: over the wall, down behind it beside the goal, lean the wrist pads on the wall's back face
+    and slide along it onto the goal, holding the contact with the skin.
+
+    Phases: 0 up in front of the wall; 1 across above it to a point ``clear`` m behind the goal (away
+    from the wall) and ``side`` m beside it (towards the middle, between the goal and a pillar); 2 down
+    there, low enough that the wrist pads (0.09-0.14 m above the tool) face the wall below its top edge;
+    3 towards the wall at ``approach_speed`` until a pad reads ``f_touch`` N; 4 along the face onto the
+    goal at ``slide_speed``, while an admittance on the tool's x (towards / away from the wall) holds the
+    largest pad force near ``f_lean`` N. The tracker's own skin term backs off any pad above
+    ``force_ref`` N along its normal.
+    """
+
+    def __init__(self, task: MazeTask, clear: float = 0.08, side: float = 0.05, approach_speed: float = 0.015,
+                 slide_speed: float = 0.05, f_touch: float = 0.5, f_lean: float = 5.0,
+                 admittance: float = 0.0003, dt: float = 0.025):
+        self.task = task
+        self.force_ref = 2.0 * f_lean
+        self.tracker = ToolTracker(posture=HOME, max_speed=0.25, force_ref=self.force_ref)
+        self.approach_speed = approach_speed
+        g, R = task.goal[:3, 3], task.goal[:3, :3]
+        self.g, self.R = g, R
+        self.back = task.wall_x + WALL_THICKNESS
+        s = -np.sign(g[1]) if abs(g[1]) > 1e-6 else 1.0
+        above = task.wall_top + 0.14
+        x0 = self.back + clear
+        self.start = np.array([g[1] + s * side, min(g[2], task.wall_top - 0.11)])  # (y, z) of the lean
+        self.plan = [
+            (_pose(R, [task.wall_x - 0.06, 0.5 * g[1] - 0.1, above]), 0.05),
+            (_pose(R, [x0, self.start[0], above]), 0.03),
+            (_pose(R, [x0, *self.start]), 0.015),
+        ]
+        self.slide_speed, self.dt = slide_speed, dt
+        self.f_touch, self.f_lean, self.admittance = f_touch, f_lean, admittance
+        self.phase = 0
+        self.x_lean = x0
+        self.s = 0.0  # progress of the slide, 0..1
+        self.elapsed = 0.0
+
+    def __call__(self, obs: dict) -> np.ndarray:
+        q = np.asarray(obs["q"], float)
+        forces = np.asarray(obs["tactile"], float)
+        T = self.tracker.tool_pose(q)
+        self.elapsed += self.dt
+        if self.phase < 3:
+            target, tol = self.plan[self.phase]
+            if np.linalg.norm(T[:3, 3] - target[:3, 3]) < tol or self.elapsed > 4.0:
+                self.phase += 1
+                self.elapsed = 0.0
+        if self.phase < 3:
+            return self.tracker(q, self.plan[self.phase][0], forces=forces)
+        f = float(forces.max())
+        if self.phase == 3:  # the set point moves in, fast until the pads are near the face, then slowly
+            if self.elapsed <= self.dt:
+                self.x_lean = T[0, 3]
+            near = self.x_lean < self.back + PAD_REACH + 0.005
+            self.x_lean -= (self.approach_speed if near else 0.1) * self.dt
+            if f < self.f_touch and self.x_lean > self.g[0] - 0.022:
+                return self.tracker(q, _pose(self.R, [self.x_lean, *self.start]), forces=forces)
+            self.phase = 4
+            self.x_lean = T[0, 3]
+        # slide the (y, z) set point towards the goal; admittance on x: in while the pads read less than
+        # f_lean, out when more
+        length = float(np.linalg.norm(self.g[1:] - self.start))
+        self.s = min(1.0, self.s + self.slide_speed * self.dt / max(length, 1e-6))
+        yz = self.start + self.s * (self.g[1:] - self.start)
+        self.x_lean += float(np.clip(self.admittance * (f - self.f_lean), -0.001, 0.0015))
+        self.x_lean = float(np.clip(self.x_lean, self.g[0] - 0.022, self.g[0] + 0.02))
+        return self.tracker(q, _pose(self.R, [self.x_lean, *yz]), forces=forces)
