@@ -2,8 +2,10 @@
 
 The goal lies low and close behind the wall (the wrist, 4.4-5.4 cm in radius with its pads, ends 0-2 cm
 from the wall's back face), so the arm works against the wall and pillars: whole-arm contact is part of
-the task (the skin and ``f_safe`` violations measure it). The scripted expert reaches over the top and
-comes down just behind the back face without leaning on it. Success: tool within
+the task (the skin and ``f_safe`` violations measure it). The scripted expert (:class:`WallSlider`)
+reaches over the top, comes down beside the goal, leans its wrist pads on the wall's back face and
+slides along it onto the goal, regulating the pad force with the skin; where the goal lies low the
+wrist's upper pads also rest on the wall's top edge. Success: tool within
 ``goal_position_tol`` and ``goal_angle_tol_deg`` of the goal pose. Progress ξ = (tool-to-goal distance,
 tool-to-goal angle).
 """
