@@ -78,7 +78,7 @@ class Recorder:
         self.cfg = cfg
         task = cfg.task
         if cfg.episode_seconds > 0:
-            task = {**_as_dict(task), "episode_seconds": cfg.episode_seconds}
+            task = _with_time_limit(task, cfg.episode_seconds)
         self.period_ns = int(1e9 / cfg.controller.control_hz)
         self.pacer = Pacer(self.period_ns)
         self.robot = ROBOTS[cfg.robot](task, cfg.camera, cfg.controller)
@@ -284,9 +284,13 @@ def _continuous_shift(q: np.ndarray) -> np.ndarray:
     return np.where(cont, 2 * np.pi * np.round(q / (2 * np.pi)), 0.0)
 
 
-def _as_dict(task) -> dict:
-    from dataclasses import asdict, is_dataclass
+def _with_time_limit(task, seconds: float):
+    """The task config (a config object, a name or a dict) with its episode time limit replaced."""
+    from dataclasses import is_dataclass, replace
+
+    from tactic_data.sim.env import task_config
 
     if is_dataclass(task):
-        return asdict(task)
-    return dict(task)
+        return replace(task, episode_seconds=float(seconds))
+    return replace(task_config(task), episode_seconds=float(seconds)) if isinstance(task, str) else \
+        task_config({**dict(task), "episode_seconds": float(seconds)})

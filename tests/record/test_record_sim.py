@@ -193,3 +193,15 @@ def test_bench_record_prints_ticks_drops_lateness_and_realtime_factor_as_json():
     assert 0 < fig["realtime_factor"] <= 1.05
     assert fig["streams"]["joints"]["rate_hz"] == pytest.approx(200, rel=0.02)
     assert fig["streams"]["rgb"]["rate_hz"] == pytest.approx(60, rel=0.05)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("task", ["side_rollover", "limb_repositioning"])
+def test_manikin_tasks_record_with_a_time_limit_override(tmp_path, task):
+    out = _record(tmp_path, f"task={task}", "episodes=1", "episode_seconds=1.5", "trigger=auto", "play=expert",
+                  "skin_source=direct", "build_after=false")
+    assert out.returncode == 0, out.stderr[-4000:]
+    s = read_session(tmp_path / "raw" / "episode_000000.mcap")
+    assert s.complete and s.episode.task == task and s.episode.play == "expert"
+    span = (s.stream("joints").stamps[-1] - s.stream("joints").stamps[0]) / 1e9
+    assert 1.0 < span <= 1.5
