@@ -146,7 +146,8 @@ class WallSlider:
     Phases: 0 up in front of the wall; 1 across above it to a point ``clear`` m behind the goal (away
     from the wall) and ``side`` m beside it (towards the middle, between the goal and a pillar); 2 down
     there, low enough that the wrist pads (0.09-0.14 m above the tool) face the wall below its top edge;
-    3 towards the wall at ``approach_speed`` until a pad reads ``f_touch`` N; 4 along the face onto the
+    3 towards the wall, at 0.1 m/s until the pads are within 5 mm of the face and then at
+    ``approach_speed``, until a pad reads ``f_touch`` N; 4 along the face onto the
     goal at ``slide_speed``, while an admittance on the tool's x (towards / away from the wall) holds the
     largest pad force near ``f_lean`` N. The tracker's own skin term backs off any pad above
     ``force_ref`` N along its normal.
@@ -188,12 +189,11 @@ class WallSlider:
             if np.linalg.norm(T[:3, 3] - target[:3, 3]) < tol or self.elapsed > 4.0:
                 self.phase += 1
                 self.elapsed = 0.0
+                self.x_lean = T[0, 3]
         if self.phase < 3:
             return self.tracker(q, self.plan[self.phase][0], forces=forces)
         f = float(forces.max())
         if self.phase == 3:  # the set point moves in, fast until the pads are near the face, then slowly
-            if self.elapsed <= self.dt:
-                self.x_lean = T[0, 3]
             near = self.x_lean < self.back + PAD_REACH + 0.005
             self.x_lean -= (self.approach_speed if near else 0.1) * self.dt
             if f < self.f_touch and self.x_lean > self.g[0] - 0.022:
