@@ -25,7 +25,9 @@ def _default_streams() -> dict[str, StreamSyncConfig]:
         "depth": StreamSyncConfig("latest", 60.0, 100.0, True),
         "joints": StreamSyncConfig("interpolate", 100.0, 100.0, True),
         "tactile": StreamSyncConfig("interpolate", 100.0, 100.0, False),
-        "exo": StreamSyncConfig("interpolate", 100.0, 100.0, False),
+        # The leader's bus reader pauses ~0.3 s to ping every servo after a failed read; teleop holds the
+        # robot meanwhile (the action stream stays on time), so such a pause is interpolated, not refused.
+        "exo": StreamSyncConfig("interpolate", 250.0, 500.0, False),
         "action": StreamSyncConfig("latest", 40.0, 100.0, False),
     }
 
