@@ -146,7 +146,8 @@ class WallSlider:
     Phases: 0 up in front of the wall; 1 across above it to a point ``clear`` m behind the goal (away
     from the wall) and ``side`` m beside it (towards the middle, between the goal and a pillar); 2 down
     there, low enough that the wrist pads (0.09-0.14 m above the tool) face the wall below its top edge;
-    3 towards the wall, at 0.1 m/s until the pads are within 5 mm of the face and then at
+    3 (skipped when a pad already touches on the way down: the upper wrist pads on the wall's top edge
+    when the goal lies low) towards the wall, at 0.1 m/s until the pads are within 5 mm of the face and then at
     ``approach_speed``, until a pad reads ``f_touch`` N; 4 along the face onto the
     goal at ``slide_speed``, while an admittance on the tool's x (towards / away from the wall) holds the
     largest pad force near ``f_lean`` N. The tracker's own skin term backs off any pad above
@@ -177,6 +178,9 @@ class WallSlider:
         self.phase = 0
         self.x_lean = x0
         self.s = 0.0  # progress of the slide, 0..1
+        self.offset = np.zeros(3)  # lean offset of the tool set point, m
+        self.away = np.array([1.0, 0.0, 0.0])  # direction that backs the pressing pad off
+        self.f_held, self.hold = 0.0, 0.6
         self.elapsed = 0.0
 
     def __call__(self, obs: dict) -> np.ndarray:
@@ -184,15 +188,18 @@ class WallSlider:
         forces = np.asarray(obs["tactile"], float)
         T = self.tracker.tool_pose(q)
         self.elapsed += self.dt
+        f = float(forces.max())
         if self.phase < 3:
             target, tol = self.plan[self.phase]
             if np.linalg.norm(T[:3, 3] - target[:3, 3]) < tol or self.elapsed > 4.0:
                 self.phase += 1
                 self.elapsed = 0.0
                 self.x_lean = T[0, 3]
+            elif self.phase == 2 and f >= self.f_touch:  # a low goal: the wrist landed on the top edge
+                self.phase, self.x_lean = 4, T[0, 3]
+                self.start = np.array([T[1, 3], T[2, 3]])
         if self.phase < 3:
             return self.tracker(q, self.plan[self.phase][0], forces=forces)
-        f = float(forces.max())
         if self.phase == 3:  # the set point moves in, fast until the pads are near the face, then slowly
             near = self.x_lean < self.back + PAD_REACH + 0.005
             self.x_lean -= (self.approach_speed if near else 0.1) * self.dt
@@ -200,11 +207,22 @@ class WallSlider:
                 return self.tracker(q, _pose(self.R, [self.x_lean, *self.start]), forces=forces)
             self.phase = 4
             self.x_lean = T[0, 3]
-        # slide the (y, z) set point towards the goal; admittance on x: in while the pads read less than
-        # f_lean, out when more
+        # slide the (y, z) set point towards the goal. Admittance: the lean offset moves towards the wall
+        # while the pads read less than f_lean and out along the pressing pad's normal when more (the wall's
+        # face or its top edge); the force is peak-held so that a pad flickering off contact does not
+        # read as free space.
+        self.f_held = max(f, self.hold * self.f_held)
         length = float(np.linalg.norm(self.g[1:] - self.start))
         self.s = min(1.0, self.s + self.slide_speed * self.dt / max(length, 1e-6))
-        yz = self.start + self.s * (self.g[1:] - self.start)
-        self.x_lean += float(np.clip(self.admittance * (f - self.f_lean), -0.001, 0.0015))
-        self.x_lean = float(np.clip(self.x_lean, self.g[0] - 0.022, self.g[0] + 0.02))
-        return self.tracker(q, _pose(self.R, [self.x_lean, *yz]), forces=forces)
+        away = np.array([1.0, 0.0, 0.0])
+        if f > 0.0:
+            away = -np.asarray(self.tracker.kin.compute(q, jacobians=False).taxel_normals)[int(forces.argmax())]
+            self.away = away
+        elif self.f_held > 0.0:
+            away = self.away
+        self.offset += float(np.clip(self.admittance * (self.f_held - self.f_lean), -0.001, 0.0015)) * away
+        self.offset[1:] = np.clip(self.offset[1:], -0.015, 0.015)
+        p = np.array([self.x_lean, *(self.start + self.s * (self.g[1:] - self.start))]) + self.offset
+        p[0] = float(np.clip(p[0], self.g[0] - 0.022, self.g[0] + 0.02))
+        self.offset[0] = p[0] - self.x_lean
+        return self.tracker(q, _pose(self.R, p), forces=forces)
