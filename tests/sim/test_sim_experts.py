@@ -52,8 +52,8 @@ def test_maze_expert_leans_on_the_wall_with_its_pads():
         violations.append(e.violations)
     e.close()
     assert touched >= 7, peaks
-    assert np.median(peaks) < e.task_cfg.f_safe * 1.5, peaks  # leaning, not ramming
-    assert sum(violations) <= 40, violations  # of ~1800 control steps in all
+    assert np.median(peaks) < e.task_cfg.f_safe, peaks  # leaning, not ramming
+    assert sum(violations) <= 10, violations  # of ~1750 control steps in all
 
 
 @pytest.mark.slow
