@@ -40,13 +40,14 @@ class RecordConfig:
     camera_source: str = "sim"  # camera backend: sim (rendered) or replay (frames of an MCAP session)
     replay: str = ""  # camera_source=replay: the MCAP file whose colour/depth are replayed (looped)
     skin_source: str = "udp"  # skin backend: udp (emulated boards -> UDP driver) or direct (simulator forces)
-    exo_source: str = "emulator"  # exoskeleton backend: emulator (pty, moved by the simulated operator)
+    exo_source: str = "emulator"  # exoskeleton: emulator (pty, moved by the simulated operator) or dynamixel (exo=hardware)
     trigger: str = "exo"  # start/stop: exo (trigger handle), auto (headless: start on engage, stop at the end), keyboard (Enter)
     joints_hz: float = 200.0  # robot joint-state sample rate, Hz
     lookahead_ms: float = 10.0  # physics may run this far ahead of the wall clock within a tick (0 = never ahead)
     operator_band_rad: float = 0.1  # the simulated operator keeps the leader within this of the robot per joint
     trigger_press_s: float = 0.1  # how long the simulated operator holds the trigger for one press
     engage_timeout_s: float = 5.0  # give up on an episode if teleoperation does not engage within this
+    start_timeout_s: float = 30.0  # ... or if the trigger (or Enter) does not start it within this after engaging
     color_format: str = "jpeg"  # colour compression in the raw session: jpeg or png
     jpeg_quality: int = 90  # jpeg quality 1-100
     progress: bool = True  # tqdm bars

@@ -191,8 +191,8 @@ class Recorder:
             if cfg.trigger == "auto" or (cfg.trigger == "exo" and any(e.kind == "start" for e in events)) \
                     or (cfg.trigger == "keyboard" and self.keyboard.pressed()):
                 recording_since = t
-            if t > deadline + int(5e9):
-                raise RuntimeError("recording did not start: no trigger press seen")
+            if t > deadline + int(cfg.start_timeout_s * 1e9):
+                raise RuntimeError(f"recording did not start: no trigger press within {cfg.start_timeout_s} s")
         path = next_episode_path(self.raw)
         info = EpisodeInfo(task=self.robot.task_name, play=play, operator=cfg.operator, notes=cfg.notes,
                            source=f"sim/{cfg.camera_source}", seed=seed,
@@ -241,6 +241,8 @@ class Recorder:
                     stop_requested = done
                 if stop_requested:
                     break
+                if t >= self.time_limit_ns and not getattr(self.exo, "simulated", True):
+                    break  # a person at the leader: the time limit ends the episode
                 if t > self.time_limit_ns + int(5e9):
                     raise RuntimeError("recording did not stop: no trigger release seen")
         except BaseException:

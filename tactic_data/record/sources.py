@@ -250,6 +250,8 @@ class EmulatedExo:
     and works the trigger; what teleoperation sends the robot is what the hardware path would send.
     """
 
+    simulated = True
+
     def __init__(self, cfg, to_session: Callable[[int], int]):
         from dataclasses import replace
 
@@ -316,6 +318,36 @@ class EmulatedExo:
         self.emulator.stop()
 
 
+class DynamixelExo(EmulatedExo):
+    """The real leader arm on a Dynamixel port (``exo=hardware``: ``exo.bus.port``, calibration file
+    ``exo.calibration`` from `tactic exo-calibrate`). A person teleoperates: the simulated operator's
+    poses are not applied, and the trigger is the handle's."""
+
+    simulated = False
+
+    def __init__(self, cfg, to_session: Callable[[int], int]):
+        from exoskeleton import ExoCalibration
+        from exoskeleton.leader import LeaderArm
+        from tactic_data.exo_stage import gen3_limits
+
+        if not cfg.bus.port:
+            raise ValueError("exo_source=dynamixel needs the leader's serial port: exo=hardware or exo.bus.port=/dev/...")
+        if not Path(cfg.calibration).is_file():
+            raise FileNotFoundError(f"exo_source=dynamixel: no exoskeleton calibration {cfg.calibration!r} "
+                                    "(run `tactic exo-calibrate`, or set exo.calibration=<file>)")
+        self.calibration = ExoCalibration.load(cfg.calibration)
+        self.arm = LeaderArm(cfg, gen3_limits(), self.calibration)
+        _connect(self.arm.bus)
+        self.arm.stream.start()
+        self.to_session = to_session
+
+    def pose(self, q_robot: np.ndarray, trigger_pressed: bool | None = None) -> None:
+        pass  # the person holds the leader
+
+    def close(self) -> None:
+        self.arm.stop()
+
+
 def _connect(bus, attempts: int = 3) -> None:
     """Connect the leader's bus (a few tries: on a loaded machine the servos' process can miss a reply
     during configuration) and make its reads block instead of spin.
@@ -337,4 +369,4 @@ def _connect(bus, attempts: int = 3) -> None:
     bus.port.ser.timeout = BLOCKING_READ_S
 
 
-EXOS = {"emulator": EmulatedExo}
+EXOS = {"emulator": EmulatedExo, "dynamixel": DynamixelExo}

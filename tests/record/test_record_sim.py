@@ -172,8 +172,9 @@ def test_headless_keyboard_trigger_starts_the_episode_on_enter(tmp_path):
     s = read_session(tmp_path / "raw" / "episode_000000.mcap")
     assert s.complete and s.episode.extra["trigger"] == "keyboard" and s.episode.play == "random"
     # no Enter: the recording never starts, and says so
-    out = subprocess.run(cmd[:-1] + [f"hydra.run.dir={tmp_path / 'hydra2'}", "engage_timeout_s=1"], input="",
-                         capture_output=True, text=True, timeout=300)
+    quick = ["engage_timeout_s=1", "start_timeout_s=1"]
+    out = subprocess.run(cmd[:-1] + [f"hydra.run.dir={tmp_path / 'hydra2'}", *quick], input="", capture_output=True,
+                         text=True, timeout=300)
     assert out.returncode != 0 and "recording did not start" in out.stderr
 
 
@@ -205,3 +206,36 @@ def test_manikin_tasks_record_with_a_time_limit_override(tmp_path, task):
     assert s.complete and s.episode.task == task and s.episode.play == "expert"
     span = (s.stream("joints").stamps[-1] - s.stream("joints").stamps[0]) / 1e9
     assert 1.0 < span <= 1.5
+
+
+@pytest.mark.slow
+def test_a_leader_arm_on_a_dynamixel_port_teleoperates_the_simulated_robot(tmp_path):
+    """exo_source=dynamixel: the leader on a serial port (here the servo emulator's pty stands in for the U2D2),
+    held still by a 'person' at the robot's reset pose; the time limit ends the episode."""
+    from exoskeleton import ExoCalibration
+    from exoskeleton.emulator import EmulatorProcess
+
+    from tactic_data.record.loop import _continuous_shift
+    from tactic_data.sim import TacticEnv
+
+    env = TacticEnv("maze")
+    q0 = np.asarray(env.reset(seed=0)[0]["q"], float)
+    env.close()
+    cal = ExoCalibration.from_posture(0.3 * np.ones(7), 0.0, np.zeros(7), [1] * 7, [1.0] * 7)
+    cal_path = cal.save(tmp_path / "exo_calibration.json")
+    angles = [*map(float, cal.to_exo(q0 - _continuous_shift(q0))), 0.0]
+    with EmulatorProcess(angles=angles) as servos:
+        out = _record(tmp_path, "episodes=1", "episode_seconds=2", "trigger=auto", "play=expert", "exo=hardware",
+                      "exo_source=dynamixel", f"exo.bus.port={servos.port}", f"exo.calibration={cal_path}",
+                      "operator=alice", "build_after=false")
+    assert out.returncode == 0, out.stderr[-4000:]
+    s = read_session(tmp_path / "raw" / "episode_000000.mcap")
+    assert s.complete and s.episode.operator == "alice" and s.episode.extra["exo"] == "dynamixel"
+    exo = s.stream("exo")
+    assert len(exo) > 200  # ~250 Hz bus reads
+    np.testing.assert_allclose(exo.values.mean(axis=0), q0 - _continuous_shift(q0), atol=0.01)
+    assert np.abs(s.stream("action").values).max() < 0.05  # the leader is still: so is the robot
+
+    bad = _record(tmp_path / "nocal", "episodes=1", "exo=hardware", "exo_source=dynamixel", "exo.bus.port=/dev/null",
+                  f"exo.calibration={tmp_path / 'missing.json'}", "build_after=false")
+    assert bad.returncode != 0 and "no exoskeleton calibration" in bad.stderr
