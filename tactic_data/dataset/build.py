@@ -5,6 +5,7 @@ from __future__ import annotations
 import logging
 import shutil
 import time
+from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
@@ -12,7 +13,7 @@ from tqdm import tqdm
 
 from tactic_data.dataset import features as F
 from tactic_data.dataset import sidecar
-from tactic_data.dataset.encoders import EncoderConfig, lerobot_encoders, sampled_image_stats
+from tactic_data.dataset.encoders import EncoderConfig, lerobot_encoders, sampled_image_stats, skip_noop_image_embedding
 from tactic_data.dataset.frames import synchronise_session
 from tactic_data.raw import RawSessionError, TopicMap, list_sessions, read_session
 from tactic_data.stage import hydra_stage
@@ -149,18 +150,35 @@ def _episode_record(index: int, path: Path, raw_root: Path, session, frames, cfg
     }
 
 
-def _build_one(cfg: BuildConfig, path: Path, raw_root: Path, root: Path, size: tuple[int, int] | None,
-               built: list[dict], refused: list[dict]) -> tuple[int, int] | None:
-    """Append one raw session as a dataset episode (or record why it is refused); returns the image size."""
+def _settled(fn, *args) -> Future:
+    """``fn(*args)`` run now, as a completed future (its result or its exception, raised by ``result()``)."""
+    f: Future = Future()
     try:
-        session = read_session(path, cfg.topics)
-        if not session.complete:
-            if cfg.truncated == "fail":
-                raise RawSessionError(path, f"incomplete session: {session.truncation}")
-            if cfg.truncated == "skip":
-                raise SyncRefused(str(path), [f"incomplete session ({session.truncation}); "
-                                              "build with truncated=recover to use its readable part"])
-        frames = synchronise_session(session, cfg.sync, size)
+        f.set_result(fn(*args))
+    except Exception as exc:  # noqa: BLE001 - re-raised where the episode is built, as without read-ahead
+        f.set_exception(exc)
+    return f
+
+
+def _load(cfg: BuildConfig, path: Path, size: tuple[int, int] | None):
+    """Read and synchronise one raw session: (session, frames); raises SyncRefused with the reasons."""
+    session = read_session(path, cfg.topics)
+    if not session.complete:
+        if cfg.truncated == "fail":
+            raise RawSessionError(path, f"incomplete session: {session.truncation}")
+        if cfg.truncated == "skip":
+            raise SyncRefused(str(path), [f"incomplete session ({session.truncation}); "
+                                          "build with truncated=recover to use its readable part"])
+    return session, synchronise_session(session, cfg.sync, size)
+
+
+def _build_one(cfg: BuildConfig, path: Path, raw_root: Path, root: Path, size: tuple[int, int] | None,
+               built: list[dict], refused: list[dict], loaded=None) -> tuple[int, int] | None:
+    """Append one raw session as a dataset episode (or record why it is refused); returns the image size.
+
+    ``loaded`` is a future of :func:`_load` for this path (read ahead while the previous episode encoded)."""
+    try:
+        session, frames = loaded.result() if loaded is not None else _load(cfg, path, size)
     except SyncRefused as exc:
         rec = {"raw": str(path), "reasons": exc.reasons,
                "reports": {k: r.as_dict() for k, r in exc.reports.items()}}
@@ -214,9 +232,26 @@ def build(cfg: BuildConfig) -> BuildSummary:
     import datasets
 
     datasets.disable_progress_bars()  # LeRobot's per-episode "Map" bars; ours show the build's progress
-    with sampled_image_stats(cfg.encoder.image_stats_every):
-        for path in tqdm(todo, desc="build episodes", unit="ep", disable=not cfg.progress):
-            size = _build_one(cfg, path, raw_root, root, size, built, refused)
+    # The next session is read and synchronised in a background thread while the current one is fed to the
+    # encoders and saved (the encoders' flush and LeRobot's episode save leave a core idle otherwise). It
+    # needs the dataset's image size, known once the first episode is loaded.
+    with sampled_image_stats(cfg.encoder.image_stats_every), skip_noop_image_embedding(), \
+            ThreadPoolExecutor(1, thread_name_prefix="build-read-ahead") as pool:
+        ahead = None
+        for i, path in enumerate(tqdm(todo, desc="build episodes", unit="ep", disable=not cfg.progress)):
+            loaded, ahead = ahead, None
+            if loaded is None and size is None:  # the first episode fixes the size: load it here
+                loaded = _settled(_load, cfg, path, size)
+                if loaded.exception() is None:
+                    size = loaded.result()[1].size
+            if i + 1 < len(todo) and size is not None:
+                ahead = pool.submit(_load, cfg, todo[i + 1], size)
+            try:
+                size = _build_one(cfg, path, raw_root, root, size, built, refused, loaded)
+            except BaseException:
+                if ahead is not None:
+                    ahead.cancel()
+                raise
     n_frames = sum(r["frames"] for r in built)
     ep_seconds = n_frames / cfg.sync.fps
     for rec in refused:

@@ -89,3 +89,37 @@ def sampled_image_stats(every: int):
         yield
     finally:
         compute_stats.RunningQuantileStats = base
+
+
+@contextmanager
+def skip_noop_image_embedding():
+    """While building, LeRobot's episode save skips ``embed_images`` when the features hold no image.
+
+    ``embed_images`` maps ``datasets.table.embed_table_storage`` over the episode row by row to inline the
+    bytes of ``datasets.Image`` columns. Our images are videos, so there is nothing to embed and the table
+    it returns equals its input, yet the per-row map costs ~1.4 ms of main-thread CPU per frame, about a
+    third of the build's. A dataset with image features goes through LeRobot's function unchanged.
+    """
+    import datasets
+    from lerobot.datasets import dataset_writer
+
+    base = dataset_writer.embed_images
+
+    def _has_images(feature) -> bool:
+        if isinstance(feature, datasets.Image):
+            return True
+        if isinstance(feature, dict):
+            return any(_has_images(v) for v in feature.values())
+        if isinstance(feature, (list, tuple)):
+            return any(_has_images(v) for v in feature)
+        inner = getattr(feature, "feature", None)
+        return inner is not None and _has_images(inner)
+
+    def embed_images(dataset):
+        return base(dataset) if _has_images(dataset.features) else dataset
+
+    dataset_writer.embed_images = embed_images
+    try:
+        yield
+    finally:
+        dataset_writer.embed_images = base
