@@ -51,6 +51,9 @@ class RecordConfig:
     color_format: str = "jpeg"  # colour compression in the raw session: jpeg or png
     jpeg_quality: int = 90  # jpeg quality 1-100
     progress: bool = True  # tqdm bars
+    # >0: the control loop's thread runs SCHED_FIFO at this priority while recording (Linux, needs CAP_SYS_NICE;
+    # refused -> normal scheduling, logged once); 0: normal scheduling
+    realtime_priority: int = 20
 
 
 @dataclass
@@ -61,6 +64,7 @@ class RecordBenchConfig:
     skin_source: str = "udp"  # udp (emulated boards -> UDP driver) or direct
     trigger: str = "exo"  # exo: the simulated operator starts/stops on the emulated trigger; auto
     camera_fps: float = 60.0  # simulated camera rate
+    realtime_priority: int = 20  # SCHED_FIFO priority of the control loop while recording (0: normal scheduling)
     width: int = 320  # camera width
     height: int = 240  # camera height
     cores: int = 2  # CPU cores the recorder and its emulators may use (sched_setaffinity; 0 = all)

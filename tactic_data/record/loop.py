@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import gc
 import logging
+import os
 import sys
 import threading
 import time
@@ -208,6 +209,7 @@ class Recorder:
         self.pacer.start(t)
         self.exo.drain()
         self.skin.drain()
+        restore = _realtime(cfg.realtime_priority)
         wall_start = time.monotonic()
         success_at = None
         release_at = None
@@ -248,6 +250,8 @@ class Recorder:
         except BaseException:
             writer.abort()
             raise
+        finally:
+            restore()
         wall = time.monotonic() - wall_start
         gc.unfreeze()
         ticks = self.pacer.stats.summary()
@@ -276,6 +280,24 @@ class Recorder:
                 part.close()
             except Exception as exc:  # noqa: BLE001 - closing must go on for the others
                 log.warning("closing %s: %s", type(part).__name__, exc)
+
+
+def _realtime(priority: int):
+    """Run the calling thread (the control loop) SCHED_FIFO at ``priority`` — a control loop's usual setting,
+    so that the emulators, drivers and renderer threads cannot delay a tick; returns the undo. Threads and
+    processes started meanwhile inherit it, so it is taken only around the tick loop."""
+    if priority <= 0 or not hasattr(os, "sched_setscheduler"):
+        return lambda: None
+    try:
+        before = os.sched_getscheduler(0), os.sched_getparam(0)
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
+    except (PermissionError, OSError) as exc:
+        if not getattr(_realtime, "warned", False):
+            log.warning("control loop stays at normal scheduling priority (SCHED_FIFO %d refused: %s); "
+                        "ticks may be late under load", priority, exc)
+            _realtime.warned = True
+        return lambda: None
+    return lambda: os.sched_setscheduler(0, before[0], before[1])
 
 
 def _continuous_shift(q: np.ndarray) -> np.ndarray:
