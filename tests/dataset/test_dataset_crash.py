@@ -3,11 +3,8 @@
 from __future__ import annotations
 
 import json
-import os
-import signal
 import subprocess
 import sys
-import time
 
 import pytest
 
@@ -15,31 +12,23 @@ from tactic_data.dataset.inspect import validate
 
 
 @pytest.mark.slow
-def test_kill_9_during_build_keeps_committed_episodes_and_rerun_resumes(tmp_path, raw_sessions):
+def test_kill_9_during_build_keeps_committed_episodes_and_rerun_resumes(tmp_path, raw_sessions, kill_9_when):
     from lerobot.datasets.lerobot_dataset import LeRobotDataset
 
     raw, root = tmp_path / "raw", tmp_path / "ds"
     raw_sessions(raw, 4, seconds=3.0)
     cmd = [sys.executable, "-m", "tactic_data.cli", "build", f"raw={raw}", f"root={root}", "repo_id=test/crash",
            "progress=false"]
-    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     info = root / "meta" / "info.json"
-    try:
-        deadline = time.monotonic() + 300
-        while time.monotonic() < deadline and proc.poll() is None:
-            try:
-                if json.loads(info.read_text())["total_episodes"] >= 1:
-                    break
-            except (OSError, ValueError, KeyError):
-                pass
-            time.sleep(0.05)
-        time.sleep(0.5)  # well into the next episode
-        assert proc.poll() is None, "build finished before it could be killed; make the sessions longer"
-        os.kill(proc.pid, signal.SIGKILL)
-        proc.wait(timeout=30)
-    finally:
-        if proc.poll() is None:
-            proc.kill()
+
+    def one_committed() -> bool:
+        try:
+            return json.loads(info.read_text())["total_episodes"] >= 1
+        except (OSError, ValueError, KeyError):
+            return False
+
+    kill_9_when(cmd, one_committed, settle_s=0.5,  # well into the next episode
+                ended="build finished before it could be killed; make the sessions longer")
     committed = json.loads(info.read_text())["total_episodes"]
     assert 1 <= committed < 4
     ds = LeRobotDataset("test/crash", root=root)

@@ -3,11 +3,8 @@ one raw MCAP per episode, trigger start/stop, scene reset, metadata, build, cras
 
 from __future__ import annotations
 
-import os
-import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -99,24 +96,13 @@ def test_recorded_dataset_loads_with_lerobot_and_its_sync_matches_the_mcap(recor
 
 
 @pytest.mark.slow
-def test_kill_9_during_recording_keeps_earlier_episodes_and_a_rerun_continues(tmp_path):
+def test_kill_9_during_recording_keeps_earlier_episodes_and_a_rerun_continues(tmp_path, kill_9_when):
     raw = tmp_path / "raw"
     cmd = [*TACTIC, "record", f"raw={raw}", "repo_id=test/kill", "episodes=3", "episode_seconds=3",
            "build_after=false", "progress=false", "trigger=auto", f"hydra.run.dir={tmp_path / 'hydra'}"]
-    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     second = raw / "episode_000001.mcap"
-    try:
-        deadline = time.monotonic() + 300
-        while time.monotonic() < deadline and proc.poll() is None:
-            if second.exists() and second.stat().st_size > 200_000:
-                break
-            time.sleep(0.05)
-        assert proc.poll() is None, "recording ended before it could be killed"
-        os.kill(proc.pid, signal.SIGKILL)
-        proc.wait(timeout=30)
-    finally:
-        if proc.poll() is None:
-            proc.kill()
+    kill_9_when(cmd, lambda: second.exists() and second.stat().st_size > 200_000,
+                ended="recording ended before it could be killed")
     first = read_session(raw / "episode_000000.mcap")
     assert first.complete and first.episode.success is not None
     cut = read_session(second)
