@@ -22,26 +22,11 @@ class BuildBenchConfig:
     workdir: str = ""  # where to write sessions and datasets ("" = a temporary directory)
 
 
-def _encoder(name: str):
-    """An encoder preset of conf/build_encoder/ (read directly: we are already inside a Hydra app)."""
-    from importlib.resources import files
-
-    from omegaconf import OmegaConf
-
-    from tactic_data.dataset.encoders import EncoderConfig
-
-    path = files("tactic_conf") / "build_encoder" / f"{name}.yaml"
-    if not path.is_file():
-        raise ValueError(f"no encoder preset {name!r} (conf/build_encoder/{name}.yaml)")
-    node = OmegaConf.load(str(path))
-    node.pop("defaults", None)
-    return OmegaConf.to_object(OmegaConf.merge(OmegaConf.structured(EncoderConfig), node))
-
-
 @hydra_stage("build", BuildBenchConfig, hydra_overrides=QUIET)
 def run(cfg: BuildBenchConfig) -> int:
     from tactic_data.bench import emit
     from tactic_data.dataset.build import BuildConfig, build
+    from tactic_data.dataset.encoders import encoder_preset
     from tactic_data.raw.synthetic import SyntheticStreams, write_synthetic_session
 
     if cfg.cores:
@@ -64,9 +49,9 @@ def run(cfg: BuildBenchConfig) -> int:
                                 SyntheticStreams(seconds=1.0, width=cfg.width, height=cfg.height, seed=99))
         for name in cfg.encoders:
             build(BuildConfig(raw=str(warm), repo_id=f"warm/{name}", root=str(Path(tmp) / f"warm_{name}"),
-                              progress=False, encoder=_encoder(name)))
+                              progress=False, encoder=encoder_preset(name)))
         for name in cfg.encoders:
-            enc = _encoder(name)
+            enc = encoder_preset(name)
             cpu0, main0 = time.process_time(), time.thread_time()
             s = build(BuildConfig(raw=str(raw), repo_id=f"bench/{name}", root=str(Path(tmp) / name), progress=False,
                                   encoder=enc))

@@ -151,16 +151,6 @@ def _episode_record(index: int, path: Path, raw_root: Path, session, frames, cfg
     }
 
 
-def _settled(fn, *args) -> Future:
-    """``fn(*args)`` run now, as a completed future (its result or its exception, raised by ``result()``)."""
-    f: Future = Future()
-    try:
-        f.set_result(fn(*args))
-    except Exception as exc:  # noqa: BLE001 - re-raised where the episode is built, as without read-ahead
-        f.set_exception(exc)
-    return f
-
-
 def _load(cfg: BuildConfig, path: Path, size: tuple[int, int] | None):
     """Read and synchronise one raw session: (session, frames); raises SyncRefused with the reasons."""
     session = read_session(path, cfg.topics)
@@ -174,12 +164,12 @@ def _load(cfg: BuildConfig, path: Path, size: tuple[int, int] | None):
 
 
 def _build_one(cfg: BuildConfig, path: Path, raw_root: Path, root: Path, size: tuple[int, int] | None,
-               built: list[dict], refused: list[dict], loaded=None) -> tuple[int, int] | None:
+               built: list[dict], refused: list[dict], loaded: Future) -> tuple[int, int] | None:
     """Append one raw session as a dataset episode (or record why it is refused); returns the image size.
 
-    ``loaded`` is a future of :func:`_load` for this path (read ahead while the previous episode encoded)."""
+    ``loaded`` is the future of :func:`_load` for this path (read ahead while the previous episode encoded)."""
     try:
-        session, frames = loaded.result() if loaded is not None else _load(cfg, path, size)
+        session, frames = loaded.result()
     except SyncRefused as exc:
         rec = {"raw": str(path), "reasons": exc.reasons,
                "reports": {k: r.as_dict() for k, r in exc.reports.items()}}
@@ -230,22 +220,22 @@ def build(cfg: BuildConfig) -> BuildSummary:
     size = (cfg.width, cfg.height) if cfg.width and cfg.height else None
     if committed:
         _clean_orphans(root, committed)
+    if root.exists():
+        remove_partial_files(root)  # an interrupted save's unfinished parquet (LeRobot never reads these)
     import datasets
 
     datasets.disable_progress_bars()  # LeRobot's per-episode "Map" bars; ours show the build's progress
     # The next session is read and synchronised in a background thread while the current one is fed to the
     # encoders and saved (the encoders' flush and LeRobot's episode save leave a core idle otherwise). It
     # needs the dataset's image size, known once the first episode is loaded.
-    if root.exists():
-        remove_partial_files(root)
     with sampled_image_stats(cfg.encoder.image_stats_every), skip_noop_image_embedding(), atomic_parquet_files(), \
             ThreadPoolExecutor(1, thread_name_prefix="build-read-ahead") as pool:
         ahead = None
         for i, path in enumerate(tqdm(todo, desc="build episodes", unit="ep", disable=not cfg.progress)):
             loaded, ahead = ahead, None
-            if loaded is None and size is None:  # the first episode fixes the size: load it here
-                loaded = _settled(_load, cfg, path, size)
-                if loaded.exception() is None:
+            if loaded is None:
+                loaded = pool.submit(_load, cfg, path, size)
+                if size is None and loaded.exception() is None:  # the first episode fixes the size: wait for it
                     size = loaded.result()[1].size
             if i + 1 < len(todo) and size is not None:
                 ahead = pool.submit(_load, cfg, todo[i + 1], size)

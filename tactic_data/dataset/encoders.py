@@ -33,6 +33,20 @@ class EncoderConfig:
 register_schema("encoder_schema", EncoderConfig, group="build_encoder")
 
 
+def encoder_preset(name: str) -> EncoderConfig:
+    """A preset of conf/build_encoder/ as shipped, read without Hydra (for code already inside a Hydra app)."""
+    from importlib.resources import files
+
+    from omegaconf import OmegaConf
+
+    path = files("tactic_conf") / "build_encoder" / f"{name}.yaml"
+    if not path.is_file():
+        raise ValueError(f"no encoder preset {name!r} (conf/build_encoder/{name}.yaml)")
+    node = OmegaConf.load(str(path))
+    node.pop("defaults", None)
+    return OmegaConf.to_object(OmegaConf.merge(OmegaConf.structured(EncoderConfig), node))
+
+
 def lerobot_encoders(cfg: EncoderConfig):
     """(RGBEncoderConfig | None, DepthEncoderConfig | None) for LeRobotDataset.create/resume."""
     from lerobot.configs.video import DepthEncoderConfig, RGBEncoderConfig
@@ -100,23 +114,14 @@ def skip_noop_image_embedding():
     it returns equals its input, yet the per-row map costs ~1.4 ms of main-thread CPU per frame, about a
     third of the build's. A dataset with image features goes through LeRobot's function unchanged.
     """
-    import datasets
+    from datasets.features.features import require_storage_embed
     from lerobot.datasets import dataset_writer
 
     base = dataset_writer.embed_images
 
-    def _has_images(feature) -> bool:
-        if isinstance(feature, datasets.Image):
-            return True
-        if isinstance(feature, dict):
-            return any(_has_images(v) for v in feature.values())
-        if isinstance(feature, (list, tuple)):
-            return any(_has_images(v) for v in feature)
-        inner = getattr(feature, "feature", None)
-        return inner is not None and _has_images(inner)
-
     def embed_images(dataset):
-        return base(dataset) if _has_images(dataset.features) else dataset
+        # the same test `embed_table_storage` applies per column: nothing changes without an embeddable feature
+        return base(dataset) if require_storage_embed(dataset.features) else dataset
 
     dataset_writer.embed_images = embed_images
     try:

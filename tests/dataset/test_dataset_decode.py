@@ -3,10 +3,8 @@
 from __future__ import annotations
 
 import pytest
-import yaml
 
 from tactic_data.dataset import features as F
-
 from tactic_data.raw import EpisodeInfo
 from tactic_data.raw.synthetic import SyntheticStreams, write_synthetic_session
 
@@ -15,20 +13,17 @@ from tactic_data.raw.synthetic import SyntheticStreams, write_synthetic_session
 def built_with_shipped_encoder(tmp_path_factory):
     """A dataset built with the encoder preset `tactic build` ships (conf/build_encoder/fast.yaml: sparse
     depth keyframes), not the dataclass defaults."""
-    from importlib.resources import files
-
     from tactic_data.dataset.build import BuildConfig, build
-    from tactic_data.dataset.encoders import EncoderConfig
+    from tactic_data.dataset.encoders import encoder_preset
 
-    shipped = yaml.safe_load(files("tactic_conf").joinpath("build_encoder", "fast.yaml").read_text())
-    shipped.pop("defaults", None)
+    shipped = encoder_preset("fast")
     base = tmp_path_factory.mktemp("decode")
     (base / "raw").mkdir()
     write_synthetic_session(base / "raw" / "episode_000000.mcap", SyntheticStreams(seconds=4.0, seed=0),
                             EpisodeInfo(task="3d_maze", play="expert", operator="synthetic", seed=0))
     root = base / "ds"
     build(BuildConfig(raw=str(base / "raw"), repo_id="test/decode", root=str(root), progress=False,
-                      encoder=EncoderConfig(**shipped)))
+                      encoder=shipped))
     return root, shipped
 
 
@@ -39,7 +34,7 @@ def test_every_frame_of_every_video_decodes_at_its_timestamp(built_with_shipped_
     from lerobot.datasets.lerobot_dataset import LeRobotDataset
 
     root, shipped = built_with_shipped_encoder
-    assert shipped["depth_gop"] > 2  # the case that needs it: keyframes sparser than LeRobot's g=2
+    assert shipped.depth_gop > 2  # the case that needs it: keyframes sparser than LeRobot's g=2
     ds = LeRobotDataset("test/decode", root=root)
     failures = []
     for i in range(len(ds)):
