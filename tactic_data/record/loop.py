@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import gc
 import logging
-import os
 import sys
 import threading
 import time
@@ -24,6 +23,7 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
+from tactic_data.realtime import realtime_thread
 from tactic_data.raw import EpisodeInfo, SessionWriter, next_episode_path
 from tactic_data.record.config import PLAYS, RecordConfig
 from tactic_data.record.pacing import Pacer, monotonic_samples
@@ -209,7 +209,9 @@ class Recorder:
         self.pacer.start(t)
         self.exo.drain()
         self.skin.drain()
-        restore = _realtime(cfg.realtime_priority)
+        # the control loop SCHED_FIFO, so emulators, drivers and renderer threads cannot delay a tick; taken only
+        # around the tick loop, since what it starts inherits it
+        restore = realtime_thread(cfg.realtime_priority, "record control loop") or (lambda: None)
         wall_start = time.monotonic()
         success_at = None
         release_at = None
@@ -280,24 +282,6 @@ class Recorder:
                 part.close()
             except Exception as exc:  # noqa: BLE001 - closing must go on for the others
                 log.warning("closing %s: %s", type(part).__name__, exc)
-
-
-def _realtime(priority: int):
-    """Run the calling thread (the control loop) SCHED_FIFO at ``priority`` — a control loop's usual setting,
-    so that the emulators, drivers and renderer threads cannot delay a tick; returns the undo. Threads and
-    processes started meanwhile inherit it, so it is taken only around the tick loop."""
-    if priority <= 0 or not hasattr(os, "sched_setscheduler"):
-        return lambda: None
-    try:
-        before = os.sched_getscheduler(0), os.sched_getparam(0)
-        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
-    except (PermissionError, OSError) as exc:
-        if not getattr(_realtime, "warned", False):
-            log.warning("control loop stays at normal scheduling priority (SCHED_FIFO %d refused: %s); "
-                        "ticks may be late under load", priority, exc)
-            _realtime.warned = True
-        return lambda: None
-    return lambda: os.sched_setscheduler(0, before[0], before[1])
 
 
 def _continuous_shift(q: np.ndarray) -> np.ndarray:

@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import logging
 import math
-import os
 import socket
 import threading
 import struct
@@ -30,6 +29,7 @@ from typing import Callable
 
 import numpy as np
 
+from tactic_data.realtime import realtime_thread
 from tactic_data.skin import packet as pk
 from tactic_data.skin.calibration import SkinCalibration
 from tactic_data.skin.config import SkinDriverConfig
@@ -558,12 +558,8 @@ class SkinDriver:
         """
         sock, period = self._sock, int(1e9 / self.cfg.publish_hz)
         poll = self.cfg.poll_interval_s if self.cfg.poll_interval_s > 0 else math.inf
-        if self.cfg.realtime_priority > 0:
-            try:  # SCHED_FIFO for this thread only (needs CAP_SYS_NICE); a hardware driver's usual setting
-                os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(self.cfg.realtime_priority))
-                self.realtime = True
-            except (PermissionError, OSError, AttributeError) as exc:
-                log.warning("skin driver: realtime priority refused (%s); running at normal priority", exc)
+        # SCHED_FIFO for this thread only; a hardware driver's usual setting
+        self.realtime = realtime_thread(self.cfg.realtime_priority, "skin driver") is not None
         cpu0, wall0 = time.thread_time_ns(), time.monotonic_ns()
         next_pub = time.monotonic_ns() + period
         next_log = next_pub + int(self.cfg.log_interval_s * 1e9)
