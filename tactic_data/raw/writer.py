@@ -12,6 +12,7 @@ from __future__ import annotations
 import json
 import os
 import re
+import threading
 from pathlib import Path
 
 import cv2
@@ -81,23 +82,26 @@ class SessionWriter:
         self._schemas = {name: self._ros.register_msgdef(name, schemas.msgdef(name)) for name in schemas.MESSAGE_TYPES}
         self._counts: dict[str, int] = {}
         self._closed = False
+        # streams may come from several threads (the control loop, the camera's render thread): one at a time
+        self._lock = threading.RLock()
         self._ros.add_metadata(METADATA_START, episode.to_metadata())
         self._flush()
 
     # ── streams ────────────────────────────────────────────────────────────
     def _write(self, role: str, schema: str, msg: dict, stamp_ns: int) -> None:
-        if self._closed:
-            raise RawSessionError(self.path, f"write of {role} after close")
-        topic = self.topics.topic(role)
-        seq = self._counts.get(role, 0)
-        self._ros.write_message(topic, self._schemas[schema], msg, log_time=int(stamp_ns), publish_time=int(stamp_ns),
-                                sequence=seq)
-        self._counts[role] = seq + 1
-        if self._last_flush_ns is None:
-            self._last_flush_ns = int(stamp_ns)
-        elif stamp_ns - self._last_flush_ns >= self._flush_ns:
-            self._flush()
-            self._last_flush_ns = int(stamp_ns)
+        with self._lock:
+            if self._closed:
+                raise RawSessionError(self.path, f"write of {role} after close")
+            topic = self.topics.topic(role)
+            seq = self._counts.get(role, 0)
+            self._ros.write_message(topic, self._schemas[schema], msg, log_time=int(stamp_ns),
+                                    publish_time=int(stamp_ns), sequence=seq)
+            self._counts[role] = seq + 1
+            if self._last_flush_ns is None:
+                self._last_flush_ns = int(stamp_ns)
+            elif stamp_ns - self._last_flush_ns >= self._flush_ns:
+                self._flush()
+                self._last_flush_ns = int(stamp_ns)
 
     def write_camera_info(self, stamp_ns: int, K: np.ndarray, width: int, height: int,
                           frame_id: str = "camera_color_optical_frame") -> None:
@@ -150,6 +154,11 @@ class SessionWriter:
                      "is_bigendian": 0, "step": 2 * w, "data": np.ascontiguousarray(d, dtype="<u2").tobytes()},
                     stamp_ns)
 
+    def write_camera_frame(self, stamp_ns: int, rgb: np.ndarray, depth_mm: np.ndarray) -> None:
+        """One camera sample: colour and aligned depth at the same instant."""
+        self.write_rgb(stamp_ns, rgb)
+        self.write_depth(stamp_ns, depth_mm)
+
     def write_joints(self, stamp_ns: int, q, dq, tau=None) -> None:
         """Robot joint state: q (rad), dq (rad/s), tau (N·m)."""
         self._write("joints", schemas.JOINT_STATE, self._joint_msg(stamp_ns, "base_link", q, dq, tau), stamp_ns)
@@ -182,7 +191,8 @@ class SessionWriter:
     # ── lifecycle ─────────────────────────────────────────────────────────
     @property
     def counts(self) -> dict[str, int]:
-        return dict(self._counts)
+        with self._lock:
+            return dict(self._counts)
 
     def _flush(self) -> None:
         self._ros._writer.flush()  # closes the open chunk and flushes the stream (mcap has no public hook here)
@@ -191,6 +201,10 @@ class SessionWriter:
 
     def close(self, success: bool | None = None, notes: str | None = None, **extra: str) -> None:
         """End the episode: record its outcome, write the summary (index, statistics) and the footer."""
+        with self._lock:
+            self._close(success, notes, extra)
+
+    def _close(self, success: bool | None, notes: str | None, extra: dict) -> None:
         if self._closed:
             return
         end = {"success": json.dumps(success)}
@@ -207,11 +221,12 @@ class SessionWriter:
 
     def abort(self) -> None:
         """Stop without an outcome (the file stays, readable, marked incomplete: no end record)."""
-        if self._closed:
-            return
-        self._flush()
-        self._file.close()
-        self._closed = True
+        with self._lock:
+            if self._closed:
+                return
+            self._flush()
+            self._file.close()
+            self._closed = True
 
     def __enter__(self) -> "SessionWriter":
         return self

@@ -133,8 +133,8 @@ class Recorder:
         """Physics to the end of the tick, stopping at each joint-sample and camera instant.
 
         Each stretch of physics starts when the wall clock is ``lookahead_ms`` before the stretch's end, so
-        the simulation runs at most that far ahead of real time (the skin boards see the forces that early)
-        and a camera render's cost is absorbed before the next tick is due instead of after it."""
+        the simulation runs at most that far ahead of real time (the skin boards see the forces that early).
+        At a camera instant the scene is only snapshotted: the camera's own thread renders it."""
         t_end = t0 + self.period_ns
         j_period = int(1e9 / self.cfg.joints_hz)
         cam_ns = 1e9 / self.camera.fps
@@ -154,9 +154,7 @@ class Recorder:
             if t % j_period == 0:
                 writer.write_joints(t, *self.robot.joint_state())
             if t == next_c:
-                rgb, depth = self.camera.frame(t)
-                writer.write_rgb(t, rgb)
-                writer.write_depth(t, depth)
+                self.camera.capture(t)  # the frame reaches the writer from the camera's thread
 
     # ── one episode ──────────────────────────────────────────────────────────────────────────────────
     def episode(self, index: int, play: str, bar) -> EpisodeResult | None:
@@ -201,6 +199,7 @@ class Recorder:
         writer = SessionWriter(path, info, cfg.topics, color_format=cfg.color_format, jpeg_quality=cfg.jpeg_quality)
         writer.write_camera_info(t, self.camera.K, *self.camera.size)
         writer.write_static_tf(t, self.camera.T_base_camera)
+        self.camera.start(writer.write_camera_frame)
         self._last_stamp = {}
         gc.collect()
         gc.freeze()  # what exists now is never scanned again: shorter collector pauses while recording
@@ -250,13 +249,21 @@ class Recorder:
                 if t > self.time_limit_ns + int(5e9):
                     raise RuntimeError("recording did not stop: no trigger release seen")
         except BaseException:
-            writer.abort()
+            try:
+                self.camera.stop()
+            finally:
+                writer.abort()
             raise
         finally:
             restore()
         wall = time.monotonic() - wall_start
         gc.unfreeze()
-        ticks = self.pacer.stats.summary()
+        try:
+            camera_dropped = self.camera.stop()
+        except BaseException:
+            writer.abort()
+            raise
+        ticks = {**self.pacer.stats.summary(), "camera_frames_dropped": camera_dropped}
         writer.close(success=self.robot.succeeded, notes=cfg.notes, **{f"tick_{k}": v for k, v in ticks.items()})
         return EpisodeResult(str(path), self.robot.task_name, play, seed, self.robot.succeeded,
                              (t - recording_since) / 1e9, writer.counts, ticks, wall_seconds=wall)

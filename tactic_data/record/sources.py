@@ -85,10 +85,15 @@ ROBOTS = {"sim": SimRobot}
 
 # ── camera ─────────────────────────────────────────────────────────────────────────────────────────────────
 class SimCameraSource:
-    """Renders the simulator's fixed camera (colour + metric depth; segmentation skipped)."""
+    """Renders the simulator's fixed camera (colour + metric depth; segmentation skipped) on its own thread.
+
+    As a camera driver does on hardware, frames reach the sink from the camera's thread: :meth:`capture` at
+    a camera instant only snapshots the scene, so rendering never lengthens a control tick."""
 
     def __init__(self, robot: SimRobot, fps: float, **_):
         self.robot, self.fps = robot, fps
+        self._thread = None
+        self._dropped0 = 0
 
     @property
     def K(self) -> np.ndarray:
@@ -103,12 +108,35 @@ class SimCameraSource:
         c = self.robot.env.camera_cfg
         return c.width, c.height
 
-    def frame(self, t_ns: int) -> tuple[np.ndarray, np.ndarray]:
-        f = self.robot.env.render_camera(segmentation=False)
-        return f.rgb, f.depth
+    def start(self, sink: Callable[[int, np.ndarray, np.ndarray], None]) -> None:
+        """Frames captured from now on go to ``sink(t_ns, rgb, depth)`` (called on the camera's thread)."""
+        from tactic_data.sim.camera import CameraThread
+
+        if self._thread is None:
+            env = self.robot.env
+            self._thread = CameraThread(env.world, env.task_cfg.camera_pos, env.task_cfg.camera_lookat)
+        self._thread.flush()
+        self._thread.sink = sink
+        self._dropped0 = self._thread.dropped
+
+    def capture(self, t_ns: int) -> None:
+        """The camera's exposure at session instant ``t_ns`` (now)."""
+        self._thread.capture(t_ns)
+
+    def stop(self) -> int:
+        """Wait for the frames in flight to reach the sink, detach it; returns the frames dropped since start."""
+        if self._thread is None:
+            return 0
+        try:
+            self._thread.flush()
+        finally:
+            self._thread.sink = None
+        return self._thread.dropped - self._dropped0
 
     def close(self) -> None:
-        pass
+        if self._thread is not None:
+            self._thread.close()
+            self._thread = None
 
 
 class ReplayCameraSource:
@@ -127,6 +155,7 @@ class ReplayCameraSource:
         self.T_base_camera = s.extrinsics if s.extrinsics is not None else np.eye(4)
         self._t0 = int(self.rgb.stamps[0])
         self._span = max(int(self.rgb.stamps[-1]) - self._t0, 1)
+        self._sink = None
 
     @property
     def size(self) -> tuple[int, int]:
@@ -137,6 +166,17 @@ class ReplayCameraSource:
         i = max(int(np.searchsorted(self.rgb.stamps, rel, side="right")) - 1, 0)
         j = max(int(np.searchsorted(self.depth.stamps, rel, side="right")) - 1, 0)
         return self.rgb.frame(i), self.depth.frame(j)
+
+    def start(self, sink: Callable[[int, np.ndarray, np.ndarray], None]) -> None:
+        self._sink = sink
+
+    def capture(self, t_ns: int) -> None:
+        if self._sink is not None:
+            self._sink(t_ns, *self.frame(t_ns))
+
+    def stop(self) -> int:
+        self._sink = None
+        return 0
 
     def close(self) -> None:
         pass

@@ -33,6 +33,34 @@ class CameraFrame:
     segmentation: np.ndarray | None  # (H, W) uint8 class ids, None when the pass was skipped
 
 
+class SceneView:
+    """What the camera sees of the world, without GL: options, the fixed camera, and scene snapshots.
+
+    :meth:`update` copies the world's current geometry into a scene (``mjv_updateScene``, a few µs), which a
+    GL context on any thread can then render while the simulation moves on."""
+
+    def __init__(self, world: World):
+        self.world = world
+        self.opt = mujoco.MjvOption()
+        self.opt.geomgroup[:] = 1
+        self.opt.geomgroup[5] = 0  # group 5: invisible helpers (sites of pads, goal markers)
+        self.opt.sitegroup[:] = 0
+        self.cam = mujoco.MjvCamera()
+        self.cam.type = mujoco.mjtCamera.mjCAMERA_FIXED
+        self.cam.fixedcamid = world.camera_id
+
+    def new_scene(self) -> mujoco.MjvScene:
+        scene = mujoco.MjvScene(self.world.model, maxgeom=2000)
+        for flag in (mujoco.mjtRndFlag.mjRND_SHADOW, mujoco.mjtRndFlag.mjRND_REFLECTION,
+                     mujoco.mjtRndFlag.mjRND_SKYBOX, mujoco.mjtRndFlag.mjRND_FOG):
+            scene.flags[flag] = False
+        return scene
+
+    def update(self, scene: mujoco.MjvScene) -> None:
+        mujoco.mjv_updateScene(self.world.model, self.world.data, self.opt, None, self.cam,
+                               mujoco.mjtCatBit.mjCAT_ALL.value, scene)
+
+
 class SimCamera:
     """Renders the world's fixed camera. Create after the World; close() frees the GL context."""
 
@@ -63,17 +91,8 @@ class SimCamera:
                 "mujoco, or import tactic_data.sim first") from exc
         mujoco.mjr_setBuffer(mujoco.mjtFramebuffer.mjFB_OFFSCREEN.value, self._con)
         self._con.readDepthMap = mujoco.mjtDepthMap.mjDEPTH_ZEROFAR
-        self._scene = mujoco.MjvScene(m, maxgeom=2000)
-        for flag in (mujoco.mjtRndFlag.mjRND_SHADOW, mujoco.mjtRndFlag.mjRND_REFLECTION,
-                     mujoco.mjtRndFlag.mjRND_SKYBOX, mujoco.mjtRndFlag.mjRND_FOG):
-            self._scene.flags[flag] = False
-        self._opt = mujoco.MjvOption()
-        self._opt.geomgroup[:] = 1
-        self._opt.geomgroup[5] = 0  # group 5: invisible helpers (sites of pads, goal markers)
-        self._opt.sitegroup[:] = 0
-        self._cam = mujoco.MjvCamera()
-        self._cam.type = mujoco.mjtCamera.mjCAMERA_FIXED
-        self._cam.fixedcamid = world.camera_id
+        self._view = SceneView(world)
+        self._scene = self._view.new_scene()
         self._rect = mujoco.MjrRect(0, 0, self.width, self.height)
         self._rgb = np.empty((self.height, self.width, 3), dtype=np.uint8)
         self._seg = np.empty((self.height, self.width, 3), dtype=np.uint8)
@@ -83,18 +102,22 @@ class SimCamera:
 
     def render(self, segmentation: bool | None = None) -> CameraFrame:
         """Render the current state. ``segmentation=False`` skips the second pass (the fast path)."""
+        self._view.update(self._scene)
+        rgb, depth, classes = self.render_scene(self._scene, segmentation)
+        return CameraFrame(self.world.time_ns, rgb, depth, classes)
+
+    def render_scene(self, scene: mujoco.MjvScene, segmentation: bool | None = None):
+        """(rgb, depth mm, classes or None) of a scene snapshot taken by :meth:`SceneView.update`."""
         if self._con is None:
             raise RuntimeError("camera is closed")
         seg = self.segmentation_default if segmentation is None else segmentation
         self._gl.make_current()
-        m, d = self.world.model, self.world.data
-        mujoco.mjv_updateScene(m, d, self._opt, None, self._cam, mujoco.mjtCatBit.mjCAT_ALL.value, self._scene)
-        mujoco.mjr_render(self._rect, self._scene, self._con)
+        mujoco.mjr_render(self._rect, scene, self._con)
         mujoco.mjr_readPixels(self._rgb, self._zbuf, self._rect, self._con)
         rgb = np.flipud(self._rgb).copy()
         depth = self._depth_mm(np.flipud(self._zbuf))
-        classes = self._segmentation() if seg else None
-        return CameraFrame(self.world.time_ns, rgb, depth, classes)
+        classes = self._segmentation(scene) if seg else None
+        return rgb, depth, classes
 
     def _depth_mm(self, z: np.ndarray) -> np.ndarray:
         # Inverse of the projection's depth mapping (as mujoco.Renderer does for mjDEPTH_ZEROFAR).
@@ -106,23 +129,23 @@ class SimCamera:
         valid = (mm >= self.depth_min_mm) & (mm <= self.depth_max_mm)
         return np.where(valid, mm, 0).astype(np.uint16)
 
-    def _segmentation(self) -> np.ndarray:
-        flags = self._scene.flags
+    def _segmentation(self, scene: mujoco.MjvScene) -> np.ndarray:
+        flags = scene.flags
         flags[mujoco.mjtRndFlag.mjRND_SEGMENT] = True
         flags[mujoco.mjtRndFlag.mjRND_IDCOLOR] = True
         try:
-            mujoco.mjr_render(self._rect, self._scene, self._con)
+            mujoco.mjr_render(self._rect, scene, self._con)
             mujoco.mjr_readPixels(self._seg, None, self._rect, self._con)
         finally:
             flags[mujoco.mjtRndFlag.mjRND_SEGMENT] = False
             flags[mujoco.mjtRndFlag.mjRND_IDCOLOR] = False
         img = np.flipud(self._seg).astype(np.int32)
         segid = img[..., 0] + (img[..., 1] << 8) + (img[..., 2] << 16)  # 0 = nothing, else scene geom + 1
-        ngeom = self._scene.ngeom
+        ngeom = scene.ngeom
         lut = np.zeros(ngeom + 2, dtype=np.uint8)
         geom_type = mujoco.mjtObj.mjOBJ_GEOM
         for i in range(ngeom):
-            g = self._scene.geoms[i]
+            g = scene.geoms[i]
             if g.objtype == geom_type and g.segid >= 0:
                 lut[g.segid + 1] = self.world.geom_class[g.objid]
         return lut[np.minimum(segid, ngeom + 1)]
@@ -139,3 +162,91 @@ class SimCamera:
             self.close()
         except Exception:  # interpreter shutdown: GL may already be gone
             pass
+
+
+class CameraThread:
+    """The camera rendered on its own thread from scene snapshots: the simulator's counterpart of a camera
+    driver's thread, so that rendering never runs inside a control tick.
+
+    :meth:`capture` (called by the control loop at each camera instant) copies the scene into one of
+    ``slots`` buffers (``mjv_updateScene``, a few µs) and returns; the thread renders it (MuJoCo releases the
+    GIL while rendering and reading back) and hands ``(t_ns, rgb, depth)`` to the current ``sink``. An instant
+    that finds every buffer still waiting is dropped and counted, as a camera driver drops the frames a busy
+    host does not take. An exception in the thread is re-raised by the next :meth:`capture` or :meth:`flush`.
+    The thread owns its GL context (created there; EGL contexts are current on one thread at a time).
+    """
+
+    def __init__(self, world: World, camera_pos, camera_lookat, slots: int = 6):
+        import queue
+        import threading
+
+        self.view = SceneView(world)
+        self.sink = None  # callable (t_ns, rgb, depth); frames arriving while None are rendered and discarded
+        self.dropped = 0
+        self.captured = 0
+        self._free: queue.SimpleQueue = queue.SimpleQueue()
+        for _ in range(max(int(slots), 1)):
+            self._free.put(self.view.new_scene())
+        self._todo: queue.Queue = queue.Queue()
+        self._error: BaseException | None = None
+        self._ready = threading.Event()
+        self._thread = threading.Thread(target=self._run, args=(world, camera_pos, camera_lookat), daemon=True,
+                                        name="camera-render")
+        self._thread.start()
+        self._ready.wait()
+        self._raise()
+
+    def _run(self, world, camera_pos, camera_lookat) -> None:
+        try:
+            camera = SimCamera(world, camera_pos, camera_lookat)
+        except BaseException as exc:  # noqa: BLE001 - re-raised on the caller's thread
+            self._error = exc
+            self._ready.set()
+            return
+        self._ready.set()
+        try:
+            while True:
+                item = self._todo.get()
+                if item is None:
+                    return
+                t_ns, scene = item
+                try:
+                    if self._error is None:
+                        rgb, depth, _ = camera.render_scene(scene, segmentation=False)
+                        if self.sink is not None:
+                            self.sink(t_ns, rgb, depth)
+                except BaseException as exc:  # noqa: BLE001 - re-raised on the caller's thread
+                    self._error = exc
+                finally:
+                    self._free.put(scene)
+                    self._todo.task_done()
+        finally:
+            camera.close()
+
+    def _raise(self) -> None:
+        if self._error is not None:
+            exc, self._error = self._error, None
+            raise RuntimeError(f"camera render thread failed: {exc}") from exc
+
+    def capture(self, t_ns: int) -> bool:
+        """Snapshot the world now as the frame of instant ``t_ns``; False if it was dropped (all buffers busy)."""
+        self._raise()
+        try:
+            scene = self._free.get_nowait()
+        except Exception:  # queue.Empty
+            self.dropped += 1
+            return False
+        self.view.update(scene)
+        self.captured += 1
+        self._todo.put((int(t_ns), scene))
+        return True
+
+    def flush(self) -> None:
+        """Wait until every captured frame has gone to the sink."""
+        self._todo.join()
+        self._raise()
+
+    def close(self) -> None:
+        if self._thread.is_alive():
+            self._todo.put(None)
+            self._thread.join(timeout=10)
