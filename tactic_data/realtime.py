@@ -25,3 +25,29 @@ def realtime_thread(priority: int, who: str) -> Callable[[], None] | None:
         log.warning("%s: SCHED_FIFO %d refused (%s); running at normal scheduling priority", who, priority, exc)
         return None
     return lambda: os.sched_setscheduler(0, *before)
+
+
+MCL_CURRENT, MCL_FUTURE, MCL_ONFAULT = 1, 2, 4  # <sys/mman.h> on Linux
+
+
+def lock_memory(who: str) -> Callable[[], None] | None:
+    """Keep the process's memory resident while a real-time loop runs (``mlockall``, Linux).
+
+    Pages the process has touched, and those it touches later, are locked as they are faulted in
+    (MCL_ONFAULT: the mapped but unused parts of large libraries are not read in). Without it the kernel may
+    reclaim a cold page of the loop's code or data (memory pressure, or a proactive reclaimer such as DAMON)
+    and the next tick then waits on a major page fault for tens of milliseconds. Needs CAP_IPC_LOCK or a
+    large enough RLIMIT_MEMLOCK; refused -> logged, naming ``who``, and the loop runs unlocked. Returns the
+    call that unlocks (``munlockall``), or None when refused.
+    """
+    import ctypes
+    import ctypes.util
+
+    try:
+        libc = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6", use_errno=True)
+        if libc.mlockall(MCL_CURRENT | MCL_FUTURE | MCL_ONFAULT) != 0:
+            raise OSError(ctypes.get_errno(), os.strerror(ctypes.get_errno()))
+    except (OSError, AttributeError) as exc:
+        log.warning("%s: cannot lock memory (mlockall: %s); page faults may delay it", who, exc)
+        return None
+    return lambda: libc.munlockall()

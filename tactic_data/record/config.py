@@ -54,6 +54,8 @@ class RecordConfig:
     # >0: the control loop's thread runs SCHED_FIFO at this priority while recording (Linux, needs CAP_SYS_NICE;
     # refused -> normal scheduling, logged once); 0: normal scheduling
     realtime_priority: int = 20
+    # lock the recorder's memory while recording (mlockall): no tick waits on a page the kernel reclaimed
+    lock_memory: bool = True
 
 
 @dataclass
@@ -65,6 +67,7 @@ class RecordBenchConfig:
     trigger: str = "exo"  # exo: the simulated operator starts/stops on the emulated trigger; auto
     camera_fps: float = 60.0  # simulated camera rate
     realtime_priority: int = 20  # SCHED_FIFO priority of the control loop while recording (0: normal scheduling)
+    lock_memory: bool = True  # mlockall while recording (see RecordConfig.lock_memory)
     width: int = 320  # camera width
     height: int = 240  # camera height
     cores: int = 2  # CPU cores the recorder and its emulators may use (sched_setaffinity; 0 = all)

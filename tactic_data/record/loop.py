@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import gc
 import logging
+import resource
 import sys
 import threading
 import time
@@ -23,7 +24,7 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
-from tactic_data.realtime import realtime_thread
+from tactic_data.realtime import lock_memory, realtime_thread
 from tactic_data.raw import EpisodeInfo, SessionWriter, next_episode_path
 from tactic_data.record.config import PLAYS, RecordConfig
 from tactic_data.record.pacing import Pacer, monotonic_samples
@@ -203,19 +204,22 @@ class Recorder:
         self._last_stamp = {}
         gc.collect()
         gc.freeze()  # what exists now is never scanned again: shorter collector pauses while recording
-        # Opening the file took wall time the session does not see: session time t is now, and samples
-        # that arrived meanwhile belong to no tick of the episode.
-        self.pacer.start(t)
-        self.exo.drain()
-        self.skin.drain()
-        # the control loop SCHED_FIFO, so emulators, drivers and renderer threads cannot delay a tick; taken only
-        # around the tick loop, since what it starts inherits it
+        # The control loop runs SCHED_FIFO, so emulators, drivers and the camera thread cannot delay a tick, with
+        # its memory locked, so no tick waits on a reclaimed page. Taken here, before the clock starts (locking
+        # touches every resident page), and only around the tick loop, since what the thread starts inherits it.
         restore = realtime_thread(cfg.realtime_priority, "record control loop") or (lambda: None)
-        wall_start = time.monotonic()
+        unlock = (lock_memory("record control loop") if cfg.lock_memory else None) or (lambda: None)
         success_at = None
         release_at = None
         stop_requested = False
         try:
+            # Opening the file took wall time the session does not see: session time t is now, and samples
+            # that arrived meanwhile belong to no tick of the episode.
+            self.pacer.start(t)
+            self.exo.drain()
+            self.skin.drain()
+            wall_start = time.monotonic()
+            faults0 = resource.getrusage(resource.RUSAGE_SELF).ru_majflt
             while True:
                 elapsed = t - recording_since
                 if self.robot.succeeded and success_at is None:
@@ -256,14 +260,17 @@ class Recorder:
             raise
         finally:
             restore()
+            unlock()
+            gc.unfreeze()
         wall = time.monotonic() - wall_start
-        gc.unfreeze()
+        faults = resource.getrusage(resource.RUSAGE_SELF).ru_majflt - faults0
         try:
             camera_dropped = self.camera.stop()
         except BaseException:
             writer.abort()
             raise
-        ticks = {**self.pacer.stats.summary(), "camera_frames_dropped": camera_dropped}
+        # major page faults while recording: each one stalls whichever thread hits it on a disk read
+        ticks = {**self.pacer.stats.summary(), "camera_frames_dropped": camera_dropped, "major_page_faults": faults}
         writer.close(success=self.robot.succeeded, notes=cfg.notes, **{f"tick_{k}": v for k, v in ticks.items()})
         return EpisodeResult(str(path), self.robot.task_name, play, seed, self.robot.succeeded,
                              (t - recording_since) / 1e9, writer.counts, ticks, wall_seconds=wall)

@@ -69,7 +69,7 @@ def bench(cfg: RecordBenchConfig) -> int:
                           skin=SkinConfig(driver=SkinDriverConfig(bind_port=0)), episodes=1, play=cfg.play,
                           seed=cfg.seed, episode_seconds=cfg.seconds, raw=str(Path(tmp) / "raw"),
                           build_after=False, skin_source=cfg.skin_source, trigger=cfg.trigger, progress=cfg.progress,
-                          realtime_priority=cfg.realtime_priority)
+                          realtime_priority=cfg.realtime_priority, lock_memory=cfg.lock_memory)
         rec = Recorder(rc)
         try:
             res = rec.run()[0]
@@ -91,7 +91,7 @@ def bench(cfg: RecordBenchConfig) -> int:
         n_msgs = sum(res.counts.values())
         figures = {"bench": "record", "task": cfg.task, "play": cfg.play, "skin": cfg.skin_source,
                    "camera": f"{cfg.width}x{cfg.height}@{cfg.camera_fps:g}", "cores": len(os.sched_getaffinity(0)),
-                   "realtime_priority": cfg.realtime_priority,
+                   "realtime_priority": cfg.realtime_priority, "lock_memory": cfg.lock_memory,
                    "episode_s": round(res.seconds, 2), "wall_s": round(res.wall_seconds, 2),
                    "realtime_factor": round(res.seconds / res.wall_seconds, 4) if res.wall_seconds else 0.0,
                    **res.ticks,
