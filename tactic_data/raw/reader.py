@@ -187,6 +187,83 @@ def _fast_image(schema: str, data: bytes):
     return _Image(header, height, width, encoding, big, step, view[pos + 4: pos + 4 + n])
 
 
+class _JointState:
+    """sensor_msgs/msg/JointState as decoded by :func:`_fast_vector`."""
+
+    __slots__ = ("header", "name", "position", "velocity", "effort")
+
+    def __init__(self, header, name, position, velocity, effort):
+        self.header, self.name, self.position, self.velocity, self.effort = header, name, position, velocity, effort
+
+
+class _SkinForces:
+    """tactic_msgs/msg/SkinForces as decoded by :func:`_fast_vector`."""
+
+    __slots__ = ("header", "name", "force", "status")
+
+    def __init__(self, header, name, force, status):
+        self.header, self.name, self.force, self.status = header, name, force, status
+
+
+def _fast_vector(schema: str, data: bytes, names_cache: dict):
+    """Decode a JointState / SkinForces message's CDR (little-endian) with one struct call per field: the
+    generic decoder reads them value by value, and a session holds hundreds of thousands. Follows the
+    reader's alignment rules (8-byte values aligned to 8 after the encapsulation header, arrays aligned only
+    when not empty). Returns None when the message is not one it handles or does not parse to its exact
+    length (the generic decoder then decodes it). ``names_cache`` maps the bytes of a name list to the
+    list, which is the same in every message of a stream."""
+    if data[:2] != b"\x00\x01" or schema not in (schemas.JOINT_STATE, schemas.SKIN_FORCES):
+        return None
+    try:
+        u32 = _U32.unpack_from
+        sec, nsec, n = struct.unpack_from("<iII", data, 4)
+        pos = 16 + n  # past the frame_id string
+        frame_id = bytes(data[16:pos]).rstrip(b"\x00").decode()
+        pos += -(pos - 4) % 4
+        count = u32(data, pos)[0]
+        start = pos
+        pos += 4
+        for _ in range(count):
+            pos += -(pos - 4) % 4
+            pos += 4 + u32(data, pos)[0]
+        key = bytes(data[start:pos])
+        names = names_cache.get(key)
+        if names is None:
+            names = names_cache[key] = _string_list(data, start + 4, count)
+        arrays = []
+        kinds = ("d", "d", "d") if schema == schemas.JOINT_STATE else ("f", "B")
+        for kind in kinds:
+            pos += -(pos - 4) % 4
+            count = u32(data, pos)[0]
+            pos += 4
+            size = struct.calcsize(kind)
+            if count:
+                pos += -(pos - 4) % size
+            arrays.append(struct.unpack_from(f"<{count}{kind}", data, pos) if kind != "B" else bytes(data[pos:pos + count]))
+            pos += count * size
+        if pos != len(data):
+            return None
+    except (struct.error, UnicodeDecodeError):
+        return None
+    header = _Header(_Stamp(sec, nsec), frame_id)
+    if schema == schemas.JOINT_STATE:
+        return _JointState(header, names, *arrays)
+    return _SkinForces(header, names, *arrays)
+
+
+_U32 = struct.Struct("<I")
+
+
+def _string_list(data: bytes, pos: int, count: int) -> list[str]:
+    out = []
+    for _ in range(count):
+        pos += -(pos - 4) % 4
+        n = _U32.unpack_from(data, pos)[0]
+        out.append(bytes(data[pos + 4:pos + 4 + n]).rstrip(b"\x00").decode())
+        pos += 4 + n
+    return out
+
+
 def _ns(stamp) -> int:
     return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
 
@@ -220,6 +297,7 @@ def read_session(path: str | Path, topics: TopicMap | None = None, roles: tuple[
     schemas_by_id: dict[int, Schema] = {}
     channels: dict[int, Channel] = {}
     factory = DecoderFactory()
+    names_cache: dict[bytes, list[str]] = {}
     raw: dict[str, list] = {}
     meta: dict[str, dict[str, str]] = {}
     footer = False
@@ -245,6 +323,11 @@ def read_session(path: str | Path, topics: TopicMap | None = None, roles: tuple[
             if role in ("rgb", "depth") and ch.message_encoding == "cdr" and schema is not None \
                     and schema.name in (schemas.IMAGE, schemas.COMPRESSED_IMAGE):
                 msg = _fast_image(schema.name, rec.data)
+                if msg is not None:
+                    raw.setdefault(role, []).append((rec.log_time, schema.name, msg))
+                    continue
+            if ch.message_encoding == "cdr" and schema is not None:
+                msg = _fast_vector(schema.name, rec.data, names_cache)
                 if msg is not None:
                     raw.setdefault(role, []).append((rec.log_time, schema.name, msg))
                     continue
