@@ -200,3 +200,59 @@ def test_fast_image_decoding_equals_the_generic_ros2_decoder(tmp_path):
                         assert getattr(b, k) == getattr(a, k), k
                 n += 1
         assert n >= 8
+
+
+def test_fast_vector_decoding_equals_the_generic_ros2_decoder(tmp_path):
+    """JointState / SkinForces are read with one struct call per field; they must decode exactly as the generic
+    decoder does, including empty arrays (a command carries velocities only) and odd-length strings."""
+    from mcap.records import Channel, Message, Schema
+    from mcap.stream_reader import StreamReader
+    from mcap_ros2.writer import Writer as Ros2Writer
+
+    from tactic_data.raw import schemas
+    from tactic_data.raw.reader import _fast_vector
+
+    path = tmp_path / "vectors.mcap"
+    rng = np.random.default_rng(1)
+    with open(path, "wb") as f:
+        w = Ros2Writer(f)
+        js = w.register_msgdef(schemas.JOINT_STATE, schemas.msgdef(schemas.JOINT_STATE))
+        sf = w.register_msgdef(schemas.SKIN_FORCES, schemas.msgdef(schemas.SKIN_FORCES))
+        for i in range(12):
+            hdr = {"stamp": {"sec": i, "nanosec": 1000 * i + 7}, "frame_id": "base_link"[: i % 9]}
+            names = [f"j{k}" * (1 + (k + i) % 3) for k in range(i % 8)]
+            vals = lambda: rng.normal(size=len(names)).tolist() if rng.random() < 0.7 else []  # noqa: E731
+            w.write_message("/js", js, {"header": hdr, "name": names, "position": vals(), "velocity": vals(),
+                                        "effort": vals()}, log_time=i)
+            w.write_message("/sf", sf, {"header": hdr, "name": names, "force": rng.normal(size=i % 5).tolist(),
+                                        "status": bytes(rng.integers(0, 5, i % 3, dtype=np.uint8))}, log_time=i)
+        w.finish()
+    session = tmp_path / "session.mcap"
+    write_synthetic_session(session, SyntheticStreams(seconds=0.3, jitter_ms=0.0))
+    factory = DecoderFactory()
+    for p in (path, session):
+        found, channels, n = {}, {}, 0
+        for rec in StreamReader(str(p)).records:
+            if isinstance(rec, Schema):
+                found[rec.id] = rec
+            elif isinstance(rec, Channel):
+                channels[rec.id] = rec
+            elif isinstance(rec, Message):
+                schema = found[channels[rec.channel_id].schema_id]
+                if schema.name not in (schemas.JOINT_STATE, schemas.SKIN_FORCES):
+                    continue
+                a, b = factory.decoder_for("cdr", schema)(rec.data), _fast_vector(schema.name, rec.data, {})
+                assert b is not None
+                assert (b.header.stamp.sec, b.header.stamp.nanosec, b.header.frame_id) == \
+                    (a.header.stamp.sec, a.header.stamp.nanosec, a.header.frame_id)
+                assert list(b.name) == list(a.name)
+                fields = ("position", "velocity", "effort") if schema.name == schemas.JOINT_STATE else ("force",)
+                for k in fields:
+                    np.testing.assert_array_equal(np.asarray(getattr(b, k), float), np.asarray(getattr(a, k), float))
+                if schema.name == schemas.SKIN_FORCES:
+                    assert bytes(b.status) == bytes(a.status)
+                n += 1
+        assert n > 0
+    # a cut message is not guessed at: the generic decoder gets it (and reports what is wrong)
+    data = next(r.data for r in StreamReader(str(path)).records if isinstance(r, Message) and r.channel_id == 1)
+    assert _fast_vector(schemas.JOINT_STATE, data[:-3], {}) is None
