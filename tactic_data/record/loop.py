@@ -47,6 +47,7 @@ class EpisodeResult:
     ticks: dict
     events: list[str] = field(default_factory=list)
     wall_seconds: float = 0.0  # wall-clock time the recording took (== seconds when it keeps real time)
+    dropped_at: list[tuple[int, int]] = field(default_factory=list)  # (monotonic ns, lateness ns) of each dropped tick
 
 
 class KeyboardTrigger:
@@ -273,7 +274,8 @@ class Recorder:
         ticks = {**self.pacer.stats.summary(), "camera_frames_dropped": camera_dropped, "major_page_faults": faults}
         writer.close(success=self.robot.succeeded, notes=cfg.notes, **{f"tick_{k}": v for k, v in ticks.items()})
         return EpisodeResult(str(path), self.robot.task_name, play, seed, self.robot.succeeded,
-                             (t - recording_since) / 1e9, writer.counts, ticks, wall_seconds=wall)
+                             (t - recording_since) / 1e9, writer.counts, ticks, wall_seconds=wall,
+                             dropped_at=list(self.pacer.stats.dropped_at))
 
     def run(self) -> list[EpisodeResult]:
         out = []

@@ -15,6 +15,7 @@ class TickStats:
     dropped: int = 0  # ticks that started more than one period after their deadline
     lateness_ns: list[int] = field(default_factory=list)  # start of each tick minus its deadline
     work_ns: list[int] = field(default_factory=list)  # busy time of each tick (its wall time less its sleeps)
+    dropped_at: list[tuple[int, int]] = field(default_factory=list)  # (monotonic ns at start, lateness ns) per dropped tick
 
     def summary(self) -> dict:
         late = np.asarray(self.lateness_ns or [0]) / 1e6
@@ -64,6 +65,7 @@ class Pacer:
         self.stats.lateness_ns.append(max(late, 0))
         if late > self.period_ns:
             self.stats.dropped += 1
+            self.stats.dropped_at.append((time.monotonic_ns(), late))
             self.wall0 += late
         self._slept = 0
         return time.monotonic_ns()

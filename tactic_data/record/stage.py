@@ -16,6 +16,7 @@ log = logging.getLogger(__name__)
 
 def record(cfg: RecordConfig):
     from tactic_data.record.loop import Recorder
+    from tactic_data.stall_probe import StallProbe
 
     rec = Recorder(cfg)
     try:
@@ -53,6 +54,7 @@ def bench(cfg: RecordBenchConfig) -> int:
     from tactic_data.bench import emit
     from tactic_data.raw import read_stamps
     from tactic_data.record.loop import Recorder
+    from tactic_data.stall_probe import StallProbe
     from tactic_data.sim.config import CameraConfig
     from tactic_data.sim.env import task_config
     from tactic_data.skin.config import SkinConfig, SkinDriverConfig
@@ -71,8 +73,12 @@ def bench(cfg: RecordBenchConfig) -> int:
                           build_after=False, skin_source=cfg.skin_source, trigger=cfg.trigger, progress=cfg.progress,
                           realtime_priority=cfg.realtime_priority, lock_memory=cfg.lock_memory)
         rec = Recorder(rc)
+        # The host's own stalls, seen by a separate process above the loop's priority: a late tick that falls
+        # in one was the machine's, not the recorder's.
+        probe = StallProbe(threshold_ms=5.0, priority=cfg.realtime_priority + 10 if cfg.realtime_priority else 0)
         try:
-            res = rec.run()[0]
+            with probe:
+                res = rec.run()[0]
         finally:
             rec.close()
         usage = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
@@ -101,7 +107,11 @@ def bench(cfg: RecordBenchConfig) -> int:
                    "cpu_s_recorder": round(usage[0].ru_utime + usage[0].ru_stime, 2),
                    "cpu_s_emulators": round(usage[1].ru_utime + usage[1].ru_stime, 2),
                    "max_rss_mb": round(usage[0].ru_maxrss / 1024, 1),
-                   "streams": streams, "messages": res.counts}
+                   "streams": streams, "messages": res.counts,
+                   # dropped ticks during which the probe saw the whole machine stall for >= 10 ms
+                   "dropped_ticks_in_host_stalls": sum(probe.overlapping(at - late, at, min_ms=10.0)
+                                                       for at, late in res.dropped_at),
+                   "host": probe.summary(10.0)}
     emit(figures)
     return 0
 
