@@ -37,6 +37,9 @@ class RobotLimits:
     lower: np.ndarray  # (7,) rad
     upper: np.ndarray  # (7,) rad
     velocity: np.ndarray  # (7,) rad/s (symmetric)
+    # (7,) bool: joints that turn without end (a Gen3's 1, 3, 5, 7; their position limits are soft). The
+    # leader reads them modulo a turn, so teleop follows them across the wrap instead of seeing a jump.
+    continuous: np.ndarray | None = None
 
     def __post_init__(self):
         for name in ("lower", "upper", "velocity"):
@@ -44,6 +47,10 @@ class RobotLimits:
             if a.shape != (7,):
                 raise ValueError(f"RobotLimits.{name} must have 7 values, got shape {a.shape}")
             object.__setattr__(self, name, a)
+        c = np.zeros(7, bool) if self.continuous is None else np.asarray(self.continuous, dtype=bool)
+        if c.shape != (7,):
+            raise ValueError(f"RobotLimits.continuous must have 7 values, got shape {c.shape}")
+        object.__setattr__(self, "continuous", c)
         if np.any(self.lower >= self.upper) or np.any(self.velocity <= 0):
             raise ValueError("RobotLimits need lower < upper and velocity > 0 on every joint")
 
@@ -89,19 +96,30 @@ class Teleoperator:
         self._approach_announced = False
 
     # -- public ---------------------------------------------------------------------------------------------
-    def target(self, sample: ExoSample) -> np.ndarray:
-        """Robot joint target of an exoskeleton sample, inside the position limits."""
-        return np.clip(self.calibration.to_robot(sample.joints), self.lo, self.hi)
+    def target(self, sample: ExoSample, near=None) -> np.ndarray:
+        """Robot joint target of an exoskeleton sample, inside the position limits. A continuous joint reads
+        modulo one turn of the leader; given ``near`` (7 rad), its target is the turn closest to it."""
+        q = self.calibration.to_robot(sample.joints)
+        cont = self.limits.continuous
+        if near is not None and cont.any():
+            period = 2 * np.pi * np.abs([j.direction * j.scale for j in self.calibration.joints])
+            near = np.asarray(near, dtype=float)
+            q = np.where(cont, near + (q - near + period / 2) % period - period / 2, q)
+        return np.clip(q, self.lo, self.hi)
 
     def pairing_deltas(self, sample: ExoSample, q_robot) -> np.ndarray:
-        return self.target(sample) - np.asarray(q_robot, dtype=float)
+        return self.target(sample, q_robot) - np.asarray(q_robot, dtype=float)
+
+    def _reference(self, q: np.ndarray) -> np.ndarray:
+        """Where a continuous joint's target is sought: the last target while tracking, else the robot."""
+        return self._last_target if self.state == ENGAGED and self._last_target is not None else q
 
     def step(self, sample: ExoSample | None, q_robot, t_ns: int) -> Command:
         q = np.asarray(q_robot, dtype=float)
-        fault = self._fault(sample, t_ns)
+        fault = self._fault(sample, t_ns, q)
         if fault:
             return self._hold(t_ns, *fault)
-        target = self.target(sample)
+        target = self.target(sample, self._reference(q))
         if self.state == HOLD:
             if not self.cfg.auto_repair:
                 return self._zero(t_ns, target, self._hold_reason)
@@ -120,7 +138,7 @@ class Teleoperator:
             self._last_target = None
 
     # -- phases -----------------------------------------------------------------------------------------
-    def _fault(self, sample: ExoSample | None, t_ns: int) -> tuple[str, str, dict] | None:
+    def _fault(self, sample: ExoSample | None, t_ns: int, q: np.ndarray) -> tuple[str, str, dict] | None:
         if sample is None or t_ns - sample.t_ns > self.cfg.stale_timeout_s * 1e9:
             age = None if sample is None else (t_ns - sample.t_ns) / 1e6
             return "hold_bus_lost", f"no exoskeleton sample for {'ever' if age is None else f'{age:.0f} ms'}", {
@@ -130,7 +148,7 @@ class Teleoperator:
                              for i, b in sample.hardware_errors.items())
             return "hold_hardware_error", f"servo hardware error ({desc})", {"errors": dict(sample.hardware_errors)}
         if self.state == ENGAGED and self._last_target is not None:
-            step = np.abs(self.target(sample) - self._last_target)
+            step = np.abs(self.target(sample, self._reference(q)) - self._last_target)
             if np.any(step > self.cfg.max_target_step_rad):
                 j = int(np.argmax(step))
                 return "hold_target_step", (f"target jumped {step[j]:.3f} rad on joint {j + 1} "

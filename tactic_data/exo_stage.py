@@ -27,7 +27,7 @@ def gen3_limits():
     from tactic_data.robot import gen3
 
     lower, upper = gen3.position_limits()
-    return RobotLimits(lower, upper, gen3.velocity_limits())
+    return RobotLimits(lower, upper, gen3.velocity_limits(), continuous=gen3.CONTINUOUS)
 
 
 @dataclass

@@ -76,6 +76,24 @@ def test_tracking_follows_a_moving_exoskeleton():
     assert np.max(np.abs(q - traj(319))) < 0.02
 
 
+def test_continuous_joint_is_followed_across_the_leaders_wrap():
+    """A leader reads a continuous joint modulo a turn: passing pi it reads -pi. Teleop must follow the robot
+    through (no 'target jumped' hold, no command of a turn back), and a non-continuous joint still holds."""
+    cont = RobotLimits(LIMITS.lower, LIMITS.upper, LIMITS.velocity, continuous=[True, False] * 3 + [True])
+    wrap = lambda a: (a + np.pi) % (2 * np.pi) - np.pi  # noqa: E731  (what the leader's encoder reports)
+    sweep = lambda k: np.array([2.9 + 0.01 * k, 0, 0, 0, 0, 0, -2.9 - 0.01 * k])  # noqa: E731  (both cross pi)
+    teleop = Teleoperator(identity_calibration(), cont, TeleopConfig())
+    q, cmds = run(teleop, lambda k: wrap(sweep(k)), sweep(0), 60)
+    assert all(c.state == ENGAGED for c in cmds), {c.reason for c in cmds}
+    assert q[0] > np.pi + 0.2 and q[6] < -np.pi - 0.2  # on past the wrap (the leader read about -2.9 / 2.9)
+    assert np.max(np.abs(q - sweep(59))) < 0.05
+    assert max(np.max(np.abs(c.velocity)) for c in cmds) < 1.0  # never a command back around the turn
+    # without the continuous flag the same sweep is a 2 pi jump: the robot holds
+    plain = Teleoperator(identity_calibration(), LIMITS, TeleopConfig())
+    _, cmds = run(plain, lambda k: wrap(sweep(k)), sweep(0), 60)
+    assert any(c.state == HOLD for c in cmds)
+
+
 def test_target_step_hold_then_repair_without_a_jump():
     events = []
     teleop = Teleoperator(identity_calibration(), LIMITS, TeleopConfig(), notify=events.append)
