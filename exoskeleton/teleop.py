@@ -84,6 +84,10 @@ class Teleoperator:
         if self.cfg.rate_hz <= 0 or not 0 < self.cfg.velocity_scale <= 1:
             raise ValueError("rate_hz must be > 0 and velocity_scale in (0, 1]")
         self.calibration, self.limits, self.notify = calibration, limits, notify
+        gain = np.abs([j.direction * j.scale for j in calibration.joints])
+        if np.any(limits.continuous & (self.cfg.max_target_step_rad >= np.pi * gain)):
+            raise ValueError(f"max_target_step_rad ({self.cfg.max_target_step_rad}) must be under half a turn of "
+                             "the continuous joints, or a jump on them could never be told from a wrap")
         self.dt = 1.0 / self.cfg.rate_hz
         m = self.cfg.position_margin_rad
         self.lo, self.hi = limits.lower + m, limits.upper - m

@@ -37,12 +37,19 @@ def lock_memory(who: str) -> Callable[[], None] | None:
     (MCL_ONFAULT: the mapped but unused parts of large libraries are not read in). Without it the kernel may
     reclaim a cold page of the loop's code or data (memory pressure, or a proactive reclaimer such as DAMON)
     and the next tick then waits on a major page fault for tens of milliseconds. Needs CAP_IPC_LOCK or a
-    large enough RLIMIT_MEMLOCK; refused -> logged, naming ``who``, and the loop runs unlocked. Returns the
+    an unlimited RLIMIT_MEMLOCK; otherwise logged, naming ``who``, and the loop runs unlocked. Returns the
     call that unlocks (``munlockall``), or None when refused.
     """
     import ctypes
     import ctypes.util
+    import resource
 
+    soft, _ = resource.getrlimit(resource.RLIMIT_MEMLOCK)
+    if soft != resource.RLIM_INFINITY and os.geteuid() != 0:
+        # with a finite limit, MCL_FUTURE would make later allocations (a thread stack, an array) fail mid-loop
+        log.warning("%s: not locking memory (RLIMIT_MEMLOCK is %d bytes; raise it to unlimited, e.g. "
+                    "`ulimit -l unlimited`, or grant CAP_IPC_LOCK)", who, soft)
+        return None
     try:
         libc = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6", use_errno=True)
         if libc.mlockall(MCL_CURRENT | MCL_FUTURE | MCL_ONFAULT) != 0:

@@ -46,7 +46,8 @@ def probe(threshold_ms: float, priority: int, seconds: float) -> dict:
         prev = now
         if end is not None and now >= end:
             break
-    return {"fifo": fifo, "wakeups": wakeups, "threshold_ms": threshold_ms, "stalls": stalls}
+    return {"fifo": fifo, "wakeups": wakeups, "threshold_ms": threshold_ms, "stalls": stalls,
+            "cpu_s": time.process_time()}
 
 
 class StallProbe:
@@ -54,10 +55,11 @@ class StallProbe:
     the monotonic clock (the same clock as ``time.monotonic_ns()`` here)."""
 
     def __init__(self, threshold_ms: float = 5.0, priority: int = 30):
-        self.threshold_ms, self.priority = threshold_ms, priority
+        self.threshold_ms, self.priority = threshold_ms, min(int(priority), 99)
         self.stalls: list[tuple[int, int]] = []
         self.fifo = False
         self.wakeups = 0
+        self.cpu_s = 0.0  # the probe's own CPU time (it counts among the caller's children)
         self._proc: subprocess.Popen | None = None
 
     def __enter__(self) -> "StallProbe":
@@ -66,18 +68,36 @@ class StallProbe:
                                       stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
         return self
 
-    def __exit__(self, *exc) -> None:
-        out, _ = self._proc.communicate(input="stop\n", timeout=30)
+    def __exit__(self, exc_type, exc, tb) -> None:
+        if exc_type is not None:  # the block failed: stop the probe, let that error through
+            self._proc.kill()
+            self._proc.communicate()
+            return
+        try:
+            out, _ = self._proc.communicate(input="stop\n", timeout=30)
+        except subprocess.TimeoutExpired:
+            self._proc.kill()
+            self._proc.communicate()
+            raise RuntimeError("stall probe did not stop within 30 s (killed)") from None
         try:
             res = json.loads(out.strip().splitlines()[-1])
-        except (IndexError, json.JSONDecodeError):
-            raise RuntimeError(f"stall probe exited {self._proc.returncode} without a result") from None
+        except (IndexError, json.JSONDecodeError) as e:
+            raise RuntimeError(f"stall probe exited {self._proc.returncode} without a result") from e
         self.stalls = [tuple(s) for s in res["stalls"]]
-        self.fifo, self.wakeups = res["fifo"], res["wakeups"]
+        self.fifo, self.wakeups, self.cpu_s = res["fifo"], res["wakeups"], float(res.get("cpu_s", 0.0))
+
+    def overlap_ns(self, start_ns: int, end_ns: int, min_ms: float = 0.0) -> int:
+        """How much of the wall-clock interval [start_ns, end_ns] stalls of at least ``min_ms`` cover."""
+        return sum(max(0, min(end_ns, s + d) - max(start_ns, s)) for s, d in self.stalls if d >= min_ms * 1e6)
 
     def overlapping(self, start_ns: int, end_ns: int, min_ms: float = 0.0) -> bool:
         """Whether a stall of at least ``min_ms`` overlaps the wall-clock interval [start_ns, end_ns]."""
-        return any(s < end_ns and s + d > start_ns and d >= min_ms * 1e6 for s, d in self.stalls)
+        return self.overlap_ns(start_ns, end_ns, min_ms) > 0
+
+    def explains(self, at_ns: int, late_ns: int, period_ns: int, min_ms: float = 5.0) -> bool:
+        """A tick that started ``late_ns`` late at ``at_ns`` would have been on time (late by at most one
+        period) without the host's stalls in its lateness window."""
+        return late_ns - self.overlap_ns(at_ns - late_ns, at_ns, min_ms) <= period_ns
 
     def summary(self, min_ms: float = 10.0) -> dict:
         big = [d / 1e6 for _, d in self.stalls if d >= min_ms * 1e6]

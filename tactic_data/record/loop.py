@@ -199,9 +199,13 @@ class Recorder:
                            source=f"sim/{cfg.camera_source}", seed=seed,
                            extra={"skin": cfg.skin_source, "exo": cfg.exo_source, "trigger": cfg.trigger})
         writer = SessionWriter(path, info, cfg.topics, color_format=cfg.color_format, jpeg_quality=cfg.jpeg_quality)
-        writer.write_camera_info(t, self.camera.K, *self.camera.size)
-        writer.write_static_tf(t, self.camera.T_base_camera)
-        self.camera.start(writer.write_camera_frame)
+        try:
+            writer.write_camera_info(t, self.camera.K, *self.camera.size)
+            writer.write_static_tf(t, self.camera.T_base_camera)
+            self.camera.start(writer.write_camera_frame)
+        except BaseException:
+            writer.abort()
+            raise
         self._last_stamp = {}
         gc.collect()
         gc.freeze()  # what exists now is never scanned again: shorter collector pauses while recording
@@ -256,6 +260,8 @@ class Recorder:
         except BaseException:
             try:
                 self.camera.stop()
+            except Exception as exc:  # noqa: BLE001 - the error that stopped the episode is the one to raise
+                log.warning("camera stop after a failed episode: %s", exc)
             finally:
                 writer.abort()
             raise
@@ -293,11 +299,16 @@ class Recorder:
         return out
 
     def close(self) -> None:
+        camera_closed = True
         for part in (self.exo, self.skin, self.camera, self.robot):
+            if part is self.robot and not camera_closed:
+                log.warning("not closing the simulator: the camera's thread may still be rendering it")
+                continue
             try:
                 part.close()
             except Exception as exc:  # noqa: BLE001 - closing must go on for the others
                 log.warning("closing %s: %s", type(part).__name__, exc)
+                camera_closed = camera_closed and part is not self.camera
 
 
 def _continuous_shift(q: np.ndarray) -> np.ndarray:

@@ -135,7 +135,8 @@ class SimCameraSource:
 
     def close(self) -> None:
         if self._thread is not None:
-            self._thread.close()
+            if not self._thread.close():
+                raise RuntimeError("camera render thread did not stop; the simulator is left open for it")
             self._thread = None
 
 

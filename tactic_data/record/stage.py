@@ -105,11 +105,12 @@ def bench(cfg: RecordBenchConfig) -> int:
                    "messages_per_s": round(n_msgs / res.wall_seconds, 1) if res.wall_seconds else 0.0,
                    "raw_mb": round(raw_mb, 2), "raw_mb_per_s": round(raw_mb / max(res.seconds, 1e-9), 2),
                    "cpu_s_recorder": round(usage[0].ru_utime + usage[0].ru_stime, 2),
-                   "cpu_s_emulators": round(usage[1].ru_utime + usage[1].ru_stime, 2),
+                   "cpu_s_emulators": round(usage[1].ru_utime + usage[1].ru_stime - probe.cpu_s, 2),
                    "max_rss_mb": round(usage[0].ru_maxrss / 1024, 1),
                    "streams": streams, "messages": res.counts,
-                   # dropped ticks during which the probe saw the whole machine stall for >= 10 ms
-                   "dropped_ticks_in_host_stalls": sum(probe.overlapping(at - late, at, min_ms=10.0)
+                   # dropped ticks that would have been on time without the stalls the probe saw in their
+                   # lateness (the whole machine stopped)
+                   "dropped_ticks_in_host_stalls": sum(probe.explains(at, late, int(1e9 / rc.controller.control_hz))
                                                        for at, late in res.dropped_at),
                    "host": probe.summary(10.0)}
     emit(figures)

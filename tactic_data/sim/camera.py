@@ -176,6 +176,8 @@ class CameraThread:
     The thread owns its GL context (created there; EGL contexts are current on one thread at a time).
     """
 
+    TIMEOUT_S = 30.0  # longest wait for the thread to start, or for the frames in flight to be written
+
     def __init__(self, world: World, camera_pos, camera_lookat, slots: int = 6):
         import queue
         import threading
@@ -189,18 +191,20 @@ class CameraThread:
             self._free.put(self.view.new_scene())
         self._todo: queue.Queue = queue.Queue()
         self._error: BaseException | None = None
+        self._error_lock = threading.Lock()
         self._ready = threading.Event()
         self._thread = threading.Thread(target=self._run, args=(world, camera_pos, camera_lookat), daemon=True,
                                         name="camera-render")
         self._thread.start()
-        self._ready.wait()
+        if not self._ready.wait(self.TIMEOUT_S):
+            raise RuntimeError(f"camera render thread did not start within {self.TIMEOUT_S:g} s (GL context)")
         self._raise()
 
     def _run(self, world, camera_pos, camera_lookat) -> None:
         try:
             camera = SimCamera(world, camera_pos, camera_lookat)
         except BaseException as exc:  # noqa: BLE001 - re-raised on the caller's thread
-            self._error = exc
+            self._set_error(exc)
             self._ready.set()
             return
         self._ready.set()
@@ -215,17 +219,25 @@ class CameraThread:
                         rgb, depth, _ = camera.render_scene(scene, segmentation=False)
                         if self.sink is not None:
                             self.sink(t_ns, rgb, depth)
+                    else:
+                        self.dropped += 1  # not rendered after a failure: counted, never silently gone
                 except BaseException as exc:  # noqa: BLE001 - re-raised on the caller's thread
-                    self._error = exc
+                    self._set_error(exc)
                 finally:
                     self._free.put(scene)
                     self._todo.task_done()
         finally:
             camera.close()
 
+    def _set_error(self, exc: BaseException) -> None:
+        with self._error_lock:
+            if self._error is None:
+                self._error = exc
+
     def _raise(self) -> None:
-        if self._error is not None:
+        with self._error_lock:
             exc, self._error = self._error, None
+        if exc is not None:
             raise RuntimeError(f"camera render thread failed: {exc}") from exc
 
     def capture(self, t_ns: int) -> bool:
@@ -242,11 +254,21 @@ class CameraThread:
         return True
 
     def flush(self) -> None:
-        """Wait until every captured frame has gone to the sink."""
-        self._todo.join()
+        """Wait until every captured frame has gone to the sink (at most TIMEOUT_S, then raise)."""
+        import time
+
+        deadline = time.monotonic() + self.TIMEOUT_S
+        while self._todo.unfinished_tasks:
+            if not self._thread.is_alive() or time.monotonic() > deadline:
+                self._raise()
+                raise RuntimeError(f"camera render thread {'died' if not self._thread.is_alive() else 'hung'} "
+                                   f"with {self._todo.unfinished_tasks} frame(s) not written")
+            time.sleep(0.001)
         self._raise()
 
-    def close(self) -> None:
+    def close(self) -> bool:
+        """Stop the thread; False if it did not stop within TIMEOUT_S (it may still use the model)."""
         if self._thread.is_alive():
             self._todo.put(None)
-            self._thread.join(timeout=10)
+            self._thread.join(timeout=self.TIMEOUT_S)
+        return not self._thread.is_alive()
