@@ -8,3 +8,4 @@ driver:
   bind_host: 127.0.0.1
   bind_port: 5005
   calibration: ""
+  realtime_priority: 10  # the driver thread SCHED_FIFO below the control loop (20), as on hardware

@@ -68,7 +68,8 @@ def bench(cfg: RecordBenchConfig) -> int:
     with tempfile.TemporaryDirectory(dir=cfg.workdir or None) as tmp:
         rc = RecordConfig(task=task_config(cfg.task), camera=CameraConfig(width=cfg.width, height=cfg.height,
                                                                           fps=cfg.camera_fps, segmentation=False),
-                          skin=SkinConfig(driver=SkinDriverConfig(bind_port=0)), episodes=1, play=cfg.play,
+                          skin=SkinConfig(driver=SkinDriverConfig(
+                              bind_port=0, realtime_priority=10 if cfg.realtime_priority else 0)), episodes=1, play=cfg.play,
                           seed=cfg.seed, episode_seconds=cfg.seconds, raw=str(Path(tmp) / "raw"),
                           build_after=False, skin_source=cfg.skin_source, trigger=cfg.trigger, progress=cfg.progress,
                           realtime_priority=cfg.realtime_priority, lock_memory=cfg.lock_memory)
