@@ -218,7 +218,7 @@ def _fast_vector(schema: str, data: bytes, names_cache: dict):
         u32 = _U32.unpack_from
         sec, nsec, n = struct.unpack_from("<iII", data, 4)
         pos = 16 + n  # past the frame_id string
-        frame_id = bytes(data[16:pos]).rstrip(b"\x00").decode()
+        frame_id = bytes(data[16:16 + max(n - 1, 0)]).decode()  # the length counts the terminating NUL
         pos += -(pos - 4) % 4
         count = u32(data, pos)[0]
         start = pos
@@ -259,7 +259,7 @@ def _string_list(data: bytes, pos: int, count: int) -> list[str]:
     for _ in range(count):
         pos += -(pos - 4) % 4
         n = _U32.unpack_from(data, pos)[0]
-        out.append(bytes(data[pos + 4:pos + 4 + n]).rstrip(b"\x00").decode())
+        out.append(bytes(data[pos + 4:pos + 4 + max(n - 1, 0)]).decode())
         pos += 4 + n
     return out
 
