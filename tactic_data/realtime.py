@@ -36,7 +36,7 @@ def lock_memory(who: str) -> Callable[[], None] | None:
     Pages the process has touched, and those it touches later, are locked as they are faulted in
     (MCL_ONFAULT: the mapped but unused parts of large libraries are not read in). Without it the kernel may
     reclaim a cold page of the loop's code or data (memory pressure, or a proactive reclaimer such as DAMON)
-    and the next tick then waits on a major page fault for tens of milliseconds. Needs CAP_IPC_LOCK or a
+    and the next tick then waits on a major page fault for tens of milliseconds. Needs CAP_IPC_LOCK or
     an unlimited RLIMIT_MEMLOCK; otherwise logged, naming ``who``, and the loop runs unlocked. Returns the
     call that unlocks (``munlockall``), or None when refused.
     """

@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import select
 import subprocess
 import sys
@@ -21,13 +20,9 @@ import time
 
 
 def probe(threshold_ms: float, priority: int, seconds: float) -> dict:
-    fifo = False
-    if priority > 0:
-        try:
-            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
-            fifo = True
-        except (PermissionError, OSError):
-            pass
+    from tactic_data.realtime import realtime_thread
+
+    fifo = realtime_thread(priority, "stall probe") is not None
     threshold = int(threshold_ms * 1e6)
     end = time.monotonic_ns() + int(seconds * 1e9) if seconds > 0 else None
     stalls = []
@@ -89,10 +84,6 @@ class StallProbe:
     def overlap_ns(self, start_ns: int, end_ns: int, min_ms: float = 0.0) -> int:
         """How much of the wall-clock interval [start_ns, end_ns] stalls of at least ``min_ms`` cover."""
         return sum(max(0, min(end_ns, s + d) - max(start_ns, s)) for s, d in self.stalls if d >= min_ms * 1e6)
-
-    def overlapping(self, start_ns: int, end_ns: int, min_ms: float = 0.0) -> bool:
-        """Whether a stall of at least ``min_ms`` overlaps the wall-clock interval [start_ns, end_ns]."""
-        return self.overlap_ns(start_ns, end_ns, min_ms) > 0
 
     def explains(self, at_ns: int, late_ns: int, period_ns: int, min_ms: float = 5.0) -> bool:
         """A tick that started ``late_ns`` late at ``at_ns`` would have been on time (late by at most one

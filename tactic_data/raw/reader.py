@@ -320,14 +320,11 @@ def read_session(path: str | Path, topics: TopicMap | None = None, roles: tuple[
             if role is None or (roles is not None and role not in roles):
                 continue
             schema = schemas_by_id.get(ch.schema_id)
-            if role in ("rgb", "depth") and ch.message_encoding == "cdr" and schema is not None \
-                    and schema.name in (schemas.IMAGE, schemas.COMPRESSED_IMAGE):
-                msg = _fast_image(schema.name, rec.data)
-                if msg is not None:
-                    raw.setdefault(role, []).append((rec.log_time, schema.name, msg))
-                    continue
-            if ch.message_encoding == "cdr" and schema is not None:
-                msg = _fast_vector(schema.name, rec.data, names_cache)
+            if ch.message_encoding == "cdr" and schema is not None:  # the common messages without the generic decoder
+                if schema.name in (schemas.IMAGE, schemas.COMPRESSED_IMAGE):
+                    msg = _fast_image(schema.name, rec.data) if role in ("rgb", "depth") else None
+                else:
+                    msg = _fast_vector(schema.name, rec.data, names_cache)
                 if msg is not None:
                     raw.setdefault(role, []).append((rec.log_time, schema.name, msg))
                     continue

@@ -12,10 +12,14 @@ import numpy as np
 class TickStats:
     period_ns: int
     ticks: int = 0
-    dropped: int = 0  # ticks that started more than one period after their deadline
     lateness_ns: list[int] = field(default_factory=list)  # start of each tick minus its deadline
     work_ns: list[int] = field(default_factory=list)  # busy time of each tick (its wall time less its sleeps)
-    dropped_at: list[tuple[int, int]] = field(default_factory=list)  # (monotonic ns at start, lateness ns) per dropped tick
+    # ticks that started more than one period after their deadline: (monotonic ns at start, lateness ns) of each
+    dropped_at: list[tuple[int, int]] = field(default_factory=list)
+
+    @property
+    def dropped(self) -> int:
+        return len(self.dropped_at)
 
     def summary(self) -> dict:
         late = np.asarray(self.lateness_ns or [0]) / 1e6
@@ -64,7 +68,6 @@ class Pacer:
         self.stats.ticks += 1
         self.stats.lateness_ns.append(max(late, 0))
         if late > self.period_ns:
-            self.stats.dropped += 1
             self.stats.dropped_at.append((time.monotonic_ns(), late))
             self.wall0 += late
         self._slept = 0

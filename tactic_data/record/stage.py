@@ -16,7 +16,6 @@ log = logging.getLogger(__name__)
 
 def record(cfg: RecordConfig):
     from tactic_data.record.loop import Recorder
-    from tactic_data.stall_probe import StallProbe
 
     rec = Recorder(cfg)
     try:

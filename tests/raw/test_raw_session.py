@@ -157,8 +157,6 @@ def test_kill_9_mid_episode_loses_only_the_unflushed_tail(tmp_path):
 def test_fast_image_decoding_equals_the_generic_ros2_decoder(tmp_path):
     """Images are read without the generic CDR decoder (it copies every frame); both must agree, for our
     CompressedImage/16UC1 files and for Image messages with odd-length strings (CDR alignment)."""
-    from mcap.records import Channel, Message, Schema
-    from mcap.stream_reader import StreamReader
     from mcap_ros2.writer import Writer as Ros2Writer
 
     from tactic_data.raw import schemas
@@ -181,32 +179,22 @@ def test_fast_image_decoding_equals_the_generic_ros2_decoder(tmp_path):
     write_synthetic_session(session, SyntheticStreams(seconds=0.3, jitter_ms=0.0))
     factory = DecoderFactory()
     for p in (path, session):
-        found, channels, n = {}, {}, 0
-        for rec in StreamReader(str(p)).records:
-            if isinstance(rec, Schema):
-                found[rec.id] = rec
-            elif isinstance(rec, Channel):
-                channels[rec.id] = rec
-            elif isinstance(rec, Message):
-                schema = found[channels[rec.channel_id].schema_id]
-                if schema.name not in (schemas.IMAGE, schemas.COMPRESSED_IMAGE):
-                    continue
-                a, b = factory.decoder_for("cdr", schema)(rec.data), _fast_image(schema.name, rec.data)
-                assert (b.header.stamp.sec, b.header.stamp.nanosec, b.header.frame_id) == \
-                    (a.header.stamp.sec, a.header.stamp.nanosec, a.header.frame_id)
-                assert bytes(b.data) == bytes(a.data)
-                for k in ("format", "height", "width", "encoding", "is_bigendian", "step"):
-                    if hasattr(a, k):
-                        assert getattr(b, k) == getattr(a, k), k
-                n += 1
+        n = 0
+        for schema, data in _cdr_messages(p, (schemas.IMAGE, schemas.COMPRESSED_IMAGE)):
+            a, b = factory.decoder_for("cdr", schema)(data), _fast_image(schema.name, data)
+            assert (b.header.stamp.sec, b.header.stamp.nanosec, b.header.frame_id) == \
+                (a.header.stamp.sec, a.header.stamp.nanosec, a.header.frame_id)
+            assert bytes(b.data) == bytes(a.data)
+            for k in ("format", "height", "width", "encoding", "is_bigendian", "step"):
+                if hasattr(a, k):
+                    assert getattr(b, k) == getattr(a, k), k
+            n += 1
         assert n >= 8
 
 
 def test_fast_vector_decoding_equals_the_generic_ros2_decoder(tmp_path):
     """JointState / SkinForces are read with one struct call per field; they must decode exactly as the generic
     decoder does, including empty arrays (a command carries velocities only) and odd-length strings."""
-    from mcap.records import Channel, Message, Schema
-    from mcap.stream_reader import StreamReader
     from mcap_ros2.writer import Writer as Ros2Writer
 
     from tactic_data.raw import schemas
@@ -231,28 +219,35 @@ def test_fast_vector_decoding_equals_the_generic_ros2_decoder(tmp_path):
     write_synthetic_session(session, SyntheticStreams(seconds=0.3, jitter_ms=0.0))
     factory = DecoderFactory()
     for p in (path, session):
-        found, channels, n = {}, {}, 0
-        for rec in StreamReader(str(p)).records:
-            if isinstance(rec, Schema):
-                found[rec.id] = rec
-            elif isinstance(rec, Channel):
-                channels[rec.id] = rec
-            elif isinstance(rec, Message):
-                schema = found[channels[rec.channel_id].schema_id]
-                if schema.name not in (schemas.JOINT_STATE, schemas.SKIN_FORCES):
-                    continue
-                a, b = factory.decoder_for("cdr", schema)(rec.data), _fast_vector(schema.name, rec.data, {})
-                assert b is not None
-                assert (b.header.stamp.sec, b.header.stamp.nanosec, b.header.frame_id) == \
-                    (a.header.stamp.sec, a.header.stamp.nanosec, a.header.frame_id)
-                assert list(b.name) == list(a.name)
-                fields = ("position", "velocity", "effort") if schema.name == schemas.JOINT_STATE else ("force",)
-                for k in fields:
-                    np.testing.assert_array_equal(np.asarray(getattr(b, k), float), np.asarray(getattr(a, k), float))
-                if schema.name == schemas.SKIN_FORCES:
-                    assert bytes(b.status) == bytes(a.status)
-                n += 1
+        n = 0
+        for schema, data in _cdr_messages(p, (schemas.JOINT_STATE, schemas.SKIN_FORCES)):
+            a, b = factory.decoder_for("cdr", schema)(data), _fast_vector(schema.name, data, {})
+            assert b is not None
+            assert (b.header.stamp.sec, b.header.stamp.nanosec, b.header.frame_id) == \
+                (a.header.stamp.sec, a.header.stamp.nanosec, a.header.frame_id)
+            assert list(b.name) == list(a.name)
+            fields = ("position", "velocity", "effort") if schema.name == schemas.JOINT_STATE else ("force",)
+            for k in fields:
+                np.testing.assert_array_equal(np.asarray(getattr(b, k), float), np.asarray(getattr(a, k), float))
+            if schema.name == schemas.SKIN_FORCES:
+                assert bytes(b.status) == bytes(a.status)
+            n += 1
         assert n > 0
     # a cut message is not guessed at: the generic decoder gets it (and reports what is wrong)
-    data = next(r.data for r in StreamReader(str(path)).records if isinstance(r, Message) and r.channel_id == 1)
+    data = next(d for _, d in _cdr_messages(path, (schemas.JOINT_STATE,)))
     assert _fast_vector(schemas.JOINT_STATE, data[:-3], {}) is None
+
+
+def _cdr_messages(path: Path, schema_names: tuple[str, ...]):
+    """(schema, CDR bytes) of every message of ``path`` whose schema is one of ``schema_names``, in file order."""
+    from mcap.records import Channel, Message, Schema
+    from mcap.stream_reader import StreamReader
+
+    found, channels = {}, {}
+    for rec in StreamReader(str(path)).records:
+        if isinstance(rec, Schema):
+            found[rec.id] = rec
+        elif isinstance(rec, Channel):
+            channels[rec.id] = rec
+        elif isinstance(rec, Message) and found[channels[rec.channel_id].schema_id].name in schema_names:
+            yield found[channels[rec.channel_id].schema_id], rec.data
