@@ -44,6 +44,9 @@ class RecordConfig:
     trigger: str = "exo"  # start/stop: exo (trigger handle), auto (headless: start on engage, stop at the end), keyboard (Enter)
     joints_hz: float = 200.0  # robot joint-state sample rate, Hz
     lookahead_ms: float = 10.0  # physics may run this far ahead of the wall clock within a tick (0 = never ahead)
+    # a tick up to this late (a host stall) runs at once and the loop catches up; a later one drops ticks: the
+    # session clock skips the lost wall time (the simulation pauses)
+    catch_up_ms: float = 250.0
     operator_band_rad: float = 0.1  # the simulated operator keeps the leader within this of the robot per joint
     trigger_press_s: float = 0.1  # how long the simulated operator holds the trigger for one press
     engage_timeout_s: float = 5.0  # give up on an episode if teleoperation does not engage within this
@@ -68,6 +71,7 @@ class RecordBenchConfig:
     camera_fps: float = 60.0  # simulated camera rate
     realtime_priority: int = 20  # SCHED_FIFO priority of the control loop while recording (0: normal scheduling)
     lock_memory: bool = True  # mlockall while recording (see RecordConfig.lock_memory)
+    catch_up_ms: float = 250.0  # late ticks up to this are caught up, later ones dropped (RecordConfig.catch_up_ms)
     width: int = 320  # camera width
     height: int = 240  # camera height
     cores: int = 2  # CPU cores the recorder and its emulators may use (sched_setaffinity; 0 = all)

@@ -1,6 +1,7 @@
 """The teleoperation recording loop: episodes start and stop on the trigger, one raw MCAP per episode.
 
-Per 25 ms control tick (paced to the wall clock, as on hardware):
+Per 25 ms control tick (paced to the wall clock, as on hardware; a late tick runs at once and the loop catches
+up, see pacing.py):
   operator  — the simulated operator turns the task's scripted expert / random play into a leader-arm pose
   teleop    — exoskeleton sample -> clamped joint-velocity command (exoskeleton.LeaderArm, the hardware code)
   robot     — command held for the tick; physics advanced to each joint-sample and camera instant
@@ -48,6 +49,7 @@ class EpisodeResult:
     events: list[str] = field(default_factory=list)
     wall_seconds: float = 0.0  # wall-clock time the recording took (== seconds when it keeps real time)
     dropped_at: list[tuple[int, int]] = field(default_factory=list)  # (monotonic ns, lateness ns) of each dropped tick
+    late_at: list[tuple[int, int]] = field(default_factory=list)  # ... of each tick caught up after being late
 
 
 class KeyboardTrigger:
@@ -83,7 +85,7 @@ class Recorder:
         if cfg.episode_seconds > 0:
             task = _with_time_limit(task, cfg.episode_seconds)
         self.period_ns = int(1e9 / cfg.controller.control_hz)
-        self.pacer = Pacer(self.period_ns)
+        self.pacer = Pacer(self.period_ns, int(cfg.catch_up_ms * MS))
         self.robot = ROBOTS[cfg.robot](task, cfg.camera, cfg.controller)
         self.camera = CAMERAS[cfg.camera_source](self.robot, cfg.camera.fps, replay=cfg.replay, topics=cfg.topics)
         self.skin = SKINS[cfg.skin_source](cfg.skin, self.pacer.to_session, seed=cfg.seed)
@@ -93,6 +95,7 @@ class Recorder:
         self.time_limit_ns = int(self.robot.env.task_cfg.episode_seconds * 1e9)
         self._shift = np.zeros(7)
         self._last_stamp: dict[str, int] = {}
+        self._pending: dict[str, list] = {}  # source samples stamped ahead of the simulation (while catching up)
 
     # ── one control tick ─────────────────────────────────────────────────────────────────────────────
     def _tick(self, t0: int, writer: SessionWriter | None, policy, obs: dict, q_op: np.ndarray,
@@ -128,7 +131,8 @@ class Recorder:
         return obs, q_op
 
     def _monotonic(self, role: str, samples: list, now: int) -> list:
-        out, self._last_stamp[role] = monotonic_samples(samples, self._last_stamp.get(role, -1), now)
+        out, self._last_stamp[role] = monotonic_samples(samples, self._last_stamp.get(role, -1), now,
+                                                        self._pending.setdefault(role, []))
         return out
 
     def _advance(self, t0: int, writer: SessionWriter | None) -> None:
@@ -206,7 +210,7 @@ class Recorder:
         except BaseException:
             writer.abort()
             raise
-        self._last_stamp = {}
+        self._last_stamp, self._pending = {}, {}
         gc.collect()
         gc.freeze()  # what exists now is never scanned again: shorter collector pauses while recording
         # The control loop runs SCHED_FIFO, so emulators, drivers and the camera thread cannot delay a tick, with
@@ -281,7 +285,7 @@ class Recorder:
         writer.close(success=self.robot.succeeded, notes=cfg.notes, **{f"tick_{k}": v for k, v in ticks.items()})
         return EpisodeResult(str(path), self.robot.task_name, play, seed, self.robot.succeeded,
                              (t - recording_since) / 1e9, writer.counts, ticks, wall_seconds=wall,
-                             dropped_at=list(self.pacer.stats.dropped_at))
+                             dropped_at=list(self.pacer.stats.dropped_at), late_at=list(self.pacer.stats.late_at))
 
     def run(self) -> list[EpisodeResult]:
         out = []
@@ -294,8 +298,8 @@ class Recorder:
                 bar.set_postfix_str(f"episode {i + 1}/{self.cfg.episodes} ({play})")
                 res = self.episode(i, play, bar)
                 out.append(res)
-                log.info("episode %d (%s, seed %d): %s, %.1f s, success=%s, dropped ticks %d", i, play, res.seed,
-                         res.path, res.seconds, res.success, res.ticks["dropped_ticks"])
+                log.info("episode %d (%s, seed %d): %s, %.1f s, success=%s, dropped ticks %d, late ticks %d", i, play,
+                         res.seed, res.path, res.seconds, res.success, res.ticks["dropped_ticks"], res.ticks["late_ticks"])
         return out
 
     def close(self) -> None:

@@ -29,7 +29,8 @@ def run(cfg: RecordConfig) -> int:
     results = record(cfg)
     for r in results:
         print(f"recorded {r.path}: {r.task} {r.play} seed {r.seed}, {r.seconds:.1f} s, success={r.success}, "
-              f"ticks {r.ticks['ticks']} (dropped {r.ticks['dropped_ticks']}, max late {r.ticks['lateness_max_ms']} ms)")
+              f"ticks {r.ticks['ticks']} (dropped {r.ticks['dropped_ticks']}, late {r.ticks['late_ticks']}, "
+              f"max late {r.ticks['lateness_max_ms']} ms)")
     if cfg.build_after:
         from tactic_data.dataset.build import build
 
@@ -71,7 +72,8 @@ def bench(cfg: RecordBenchConfig) -> int:
                               bind_port=0, realtime_priority=10 if cfg.realtime_priority else 0)), episodes=1, play=cfg.play,
                           seed=cfg.seed, episode_seconds=cfg.seconds, raw=str(Path(tmp) / "raw"),
                           build_after=False, skin_source=cfg.skin_source, trigger=cfg.trigger, progress=cfg.progress,
-                          realtime_priority=cfg.realtime_priority, lock_memory=cfg.lock_memory)
+                          realtime_priority=cfg.realtime_priority, lock_memory=cfg.lock_memory,
+                          catch_up_ms=cfg.catch_up_ms)
         rec = Recorder(rc)
         # The host's own stalls, seen by a separate process above the loop's priority: a late tick that falls
         # in one was the machine's, not the recorder's.
@@ -108,10 +110,12 @@ def bench(cfg: RecordBenchConfig) -> int:
                    "cpu_s_emulators": round(usage[1].ru_utime + usage[1].ru_stime - probe.cpu_s, 2),
                    "max_rss_mb": round(usage[0].ru_maxrss / 1024, 1),
                    "streams": streams, "messages": res.counts,
-                   # dropped ticks that would have been on time without the stalls the probe saw in their
-                   # lateness (the whole machine stopped)
-                   "dropped_ticks_in_host_stalls": sum(probe.explains(at, late, int(1e9 / rc.controller.control_hz))
-                                                       for at, late in res.dropped_at),
+                   # late (caught-up) and dropped ticks that would have been on time without the stalls the probe
+                   # saw in their lateness (the whole machine stopped)
+                   **{f"{kind}_ticks_in_host_stalls": sum(probe.explains(at, late, int(1e9 / rc.controller.control_hz))
+                                                          for at, late in ats)
+                      for kind, ats in (("late", res.late_at), ("dropped", res.dropped_at))},
+                   "catch_up_ms": cfg.catch_up_ms,
                    "host": probe.summary(10.0)}
     emit(figures)
     return 0
