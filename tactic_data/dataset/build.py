@@ -14,7 +14,8 @@ from tqdm import tqdm
 from tactic_data.dataset import features as F
 from tactic_data.dataset import sidecar
 from tactic_data.dataset.atomic import atomic_parquet_files, remove_partial_files
-from tactic_data.dataset.encoders import EncoderConfig, lerobot_encoders, sampled_image_stats, skip_noop_image_embedding
+from tactic_data.dataset.encoders import EncoderConfig, lerobot_encoders, image_stats, skip_noop_image_embedding
+from tactic_data.dataset.episode_index import lean_episode_index
 from tactic_data.dataset.frames import synchronise_session
 from tactic_data.raw import RawSessionError, TopicMap, list_sessions, read_session
 from tactic_data.stage import hydra_stage
@@ -228,8 +229,8 @@ def build(cfg: BuildConfig) -> BuildSummary:
     # The next session is read and synchronised in a background thread while the current one is fed to the
     # encoders and saved (the encoders' flush and LeRobot's episode save leave a core idle otherwise). It
     # needs the dataset's image size, known once the first episode is loaded.
-    with sampled_image_stats(cfg.encoder.image_stats_every), skip_noop_image_embedding(), atomic_parquet_files(), \
-            ThreadPoolExecutor(1, thread_name_prefix="build-read-ahead") as pool:
+    with image_stats(cfg.encoder.image_stats_every), skip_noop_image_embedding(), atomic_parquet_files(), \
+            lean_episode_index(), ThreadPoolExecutor(1, thread_name_prefix="build-read-ahead") as pool:
         ahead = None
         for i, path in enumerate(tqdm(todo, desc="build episodes", unit="ep", disable=not cfg.progress)):
             loaded, ahead = ahead, None

@@ -11,6 +11,8 @@ import threading
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 
+import numpy as np
+
 from tactic_data.stage import register_schema
 
 
@@ -70,35 +72,87 @@ def lerobot_encoders(cfg: EncoderConfig):
     return rgb, depth
 
 
-@contextmanager
-def sampled_image_stats(every: int):
-    """While building, LeRobot's streaming encoders update the image stats on every ``every``-th frame.
+def histogram_of_counts(values: np.ndarray, counts: np.ndarray, edges: np.ndarray) -> np.ndarray:
+    """``np.histogram(x, bins=edges)[0]`` of data whose distinct ``values`` occur ``counts`` times: each value
+    placed once (same bins, the last one closed on the right, values outside the edges left out)."""
+    bins = np.searchsorted(edges, values, side="right") - 1
+    bins[values == edges[-1]] = len(edges) - 2
+    keep = (values >= edges[0]) & (values <= edges[-1])
+    return np.bincount(bins[keep], weights=counts[keep], minlength=len(edges) - 1)
 
-    Per-frame quantile histograms of colour cost about as much CPU as encoding it. LeRobot's own
-    non-streaming path computes image stats on a sample of each episode's frames (about 100 of 500);
-    ``every = 5`` matches that rate. Only the encoder threads' trackers sample; every other statistic
-    (state, action, forces) is computed on all frames as before.
+
+@contextmanager
+def image_stats(every: int):
+    """While building, LeRobot's streaming encoders update the image stats on every ``every``-th frame, and
+    running statistics of 8/16-bit unsigned data are computed from value counts.
+
+    Per-frame statistics of colour cost about as much CPU as encoding it, on the colour encoder thread,
+    which is the build's critical path (its queue is the one that fills). LeRobot's own non-streaming path
+    computes image stats on a sample of each episode's frames (about 100 of 500); ``every = 5`` matches
+    that rate. Only the encoder threads' trackers sample; every other statistic (state, action, forces) is
+    computed on all frames as before.
+
+    ``RunningQuantileStats.update`` reduces an (N, channels) float32 copy of the frame along its long axis
+    five times and sorts every channel for its histogram (~1.8 ms for a 320x240 colour frame). For unsigned
+    integers of at most 16 bits (colour uint8, depth uint16 mm) the tracker here counts each channel's values
+    once (``np.bincount``) and takes min, max, mean, mean of squares and the quantile histogram from the counts,
+    then updates its running state exactly as LeRobot's does (same bin edges, same re-binning when the range
+    grows): ~0.3 ms. The histograms are bin for bin LeRobot's; the moments are exact (float64) where LeRobot
+    sums in float32, so they agree to float32 rounding (a test compares the two trackers). Other data goes
+    through LeRobot's code unchanged.
     """
-    if every <= 1:
-        yield
-        return
     from lerobot.datasets import compute_stats
     from lerobot.datasets.video_utils import _CameraEncoderThread
 
     base = compute_stats.RunningQuantileStats
 
-    class SampledStats(base):
+    class ImageStats(base):
         def __init__(self, *args, **kwargs):
             super().__init__(*args, **kwargs)
-            self._every = every if isinstance(threading.current_thread(), _CameraEncoderThread) else 1
+            self._every = max(int(every), 1) if isinstance(threading.current_thread(), _CameraEncoderThread) else 1
             self._calls = 0
 
         def update(self, batch):
             calls, self._calls = self._calls, self._calls + 1
-            if calls % self._every == 0:
-                super().update(batch)
+            if calls % self._every:
+                return
+            flat = np.asarray(batch)
+            flat = flat.reshape(-1, flat.shape[-1])
+            if flat.dtype.kind != "u" or flat.dtype.itemsize > 2 or len(flat) == 0:
+                return super().update(batch)
+            n, width = flat.shape
+            values, counts = [], []
+            for i in range(width):
+                c = np.bincount(flat[:, i])
+                v = np.flatnonzero(c)
+                values.append(v)
+                counts.append(c[v].astype(np.float64))
+            new_min = np.array([v[0] for v in values], np.float32)
+            new_max = np.array([v[-1] for v in values], np.float32)
+            mean = np.array([v @ c for v, c in zip(values, counts)]) / n
+            mean_sq = np.array([(v.astype(np.float64) ** 2) @ c for v, c in zip(values, counts)]) / n
+            mean, mean_sq = mean.astype(np.float32), mean_sq.astype(np.float32)
+            if self._count == 0:
+                self._mean, self._mean_of_squares = mean.copy(), mean_sq.copy()
+                self._min, self._max = new_min, new_max
+                self._histograms = [np.zeros(self._num_quantile_bins) for _ in range(width)]
+                self._bin_edges = [np.linspace(self._min[i] - 1e-10, self._max[i] + 1e-10, self._num_quantile_bins + 1)
+                                   for i in range(width)]
+            else:
+                if width != self._mean.size:
+                    raise ValueError("The length of new vectors does not match the initialized vector length.")
+                changed = np.any(new_max > self._max) or np.any(new_min < self._min)
+                self._max = np.maximum(self._max, new_max)
+                self._min = np.minimum(self._min, new_min)
+                if changed:
+                    self._adjust_histograms()
+            self._count += n
+            self._mean += (mean - self._mean) * (n / self._count)
+            self._mean_of_squares += (mean_sq - self._mean_of_squares) * (n / self._count)
+            for i in range(width):
+                self._histograms[i] += histogram_of_counts(values[i], counts[i], self._bin_edges[i])
 
-    compute_stats.RunningQuantileStats = SampledStats
+    compute_stats.RunningQuantileStats = ImageStats
     try:
         yield
     finally:

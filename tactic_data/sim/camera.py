@@ -178,7 +178,9 @@ class CameraThread:
 
     TIMEOUT_S = 30.0  # longest wait for the thread to start, or for the frames in flight to be written
 
-    def __init__(self, world: World, camera_pos, camera_lookat, slots: int = 6):
+    # 16 buffers (~1 MB each) hold the frames of a 250 ms stall at 60 fps: what the control loop captures while
+    # it catches up after a host stall (record's catch_up_ms), while this thread was stopped too
+    def __init__(self, world: World, camera_pos, camera_lookat, slots: int = 16):
         import queue
         import threading
 
