@@ -16,13 +16,12 @@ from tactic_data.dataset import sidecar
 from tactic_data.dataset.atomic import atomic_parquet_files, remove_partial_files
 from tactic_data.dataset.encoders import EncoderConfig, lerobot_encoders, image_stats, skip_noop_image_embedding
 from tactic_data.dataset.episode_index import lean_episode_index
-from tactic_data.dataset.frames import synchronise_session
-from tactic_data.raw import RawSessionError, TopicMap, list_sessions, read_session
+from tactic_data.dataset.frames import TRUNCATED, load_session_frames
+from tactic_data.raw import RawSessionError, TopicMap, list_sessions
 from tactic_data.stage import hydra_stage
 from tactic_data.sync import SyncConfig, SyncRefused
 
 log = logging.getLogger(__name__)
-TRUNCATED = ("skip", "recover", "fail")
 
 
 @dataclass
@@ -154,14 +153,7 @@ def _episode_record(index: int, path: Path, raw_root: Path, session, frames, cfg
 
 def _load(cfg: BuildConfig, path: Path, size: tuple[int, int] | None):
     """Read and synchronise one raw session: (session, frames); raises SyncRefused with the reasons."""
-    session = read_session(path, cfg.topics)
-    if not session.complete:
-        if cfg.truncated == "fail":
-            raise RawSessionError(path, f"incomplete session: {session.truncation}")
-        if cfg.truncated == "skip":
-            raise SyncRefused(str(path), [f"incomplete session ({session.truncation}); "
-                                          "build with truncated=recover to use its readable part"])
-    return session, synchronise_session(session, cfg.sync, size)
+    return load_session_frames(path, cfg.topics, cfg.sync, cfg.truncated, size)
 
 
 def _build_one(cfg: BuildConfig, path: Path, raw_root: Path, root: Path, size: tuple[int, int] | None,

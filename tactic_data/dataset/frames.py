@@ -9,8 +9,8 @@ import cv2
 import numpy as np
 
 from tactic_data.dataset import features as F
-from tactic_data.raw import RawSession, RawSessionError
-from tactic_data.sync import SyncConfig, SyncResult, synchronise
+from tactic_data.raw import RawSession, RawSessionError, TopicMap, read_session
+from tactic_data.sync import SyncConfig, SyncRefused, SyncResult, synchronise
 
 DIMS = {"joints": 2 * len(F.JOINT_NAMES), "tactile": len(F.PAD_NAMES), "exo": len(F.JOINT_NAMES),
         "action": len(F.JOINT_NAMES)}
@@ -90,3 +90,21 @@ def synchronise_session(session: RawSession, cfg: SyncConfig, size: tuple[int, i
         K[0] *= sx
         K[1] *= sy
     return EpisodeFrames(session, result, size, K)
+
+
+TRUNCATED = ("skip", "recover", "fail")
+
+
+def load_session_frames(path, topics: TopicMap, sync: SyncConfig, truncated: str,
+                        size: tuple[int, int] | None) -> tuple[RawSession, EpisodeFrames]:
+    """Read and synchronise one raw session: (session, frames). An interrupted session (no footer) is refused
+    (``truncated=skip``, a SyncRefused saying how to use it), used as far as it reads (``recover``) or an error
+    (``fail``); a session the sync rules refuse raises SyncRefused with the reasons."""
+    session = read_session(path, topics)
+    if not session.complete:
+        if truncated == "fail":
+            raise RawSessionError(path, f"incomplete session: {session.truncation}")
+        if truncated == "skip":
+            raise SyncRefused(str(path), [f"incomplete session ({session.truncation}); "
+                                          "build with truncated=recover to use its readable part"])
+    return session, synchronise_session(session, sync, size)
