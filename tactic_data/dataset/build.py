@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+import gc
 import logging
 import shutil
 import time
 from concurrent.futures import Future, ThreadPoolExecutor
+from contextlib import contextmanager
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
@@ -118,9 +120,11 @@ def _feed(ds, frames, task: str, bar) -> None:
         bar.update(1)
 
 
-def _backpressure(ds, limit: int = 64) -> None:
+def _backpressure(ds, limit: int = 16) -> None:
     """Keep the streaming encoders' queues short (LeRobot drops frames when they are full; ours never fill,
-    since the queue size is unbounded, so this only bounds memory)."""
+    since the queue size is unbounded, so this bounds memory), and short enough that the frames still queued
+    when an episode's last frame is fed drain quickly: the episode's save waits for them with one encoder
+    busy and a core idle (a limit of 64 made that tail ~80 ms of a 15 s episode's ~1.3 s)."""
     enc = getattr(getattr(ds, "writer", None), "_streaming_encoder", None)
     queues = getattr(enc, "_frame_queues", None) or {}
     while any(q.qsize() > limit for q in queues.values()):
@@ -222,7 +226,7 @@ def build(cfg: BuildConfig) -> BuildSummary:
     # encoders and saved (the encoders' flush and LeRobot's episode save leave a core idle otherwise). It
     # needs the dataset's image size, known once the first episode is loaded.
     with image_stats(cfg.encoder.image_stats_every), skip_noop_image_embedding(), atomic_parquet_files(), \
-            lean_episode_index(), ThreadPoolExecutor(1, thread_name_prefix="build-read-ahead") as pool:
+            lean_episode_index(), frozen_heap(), ThreadPoolExecutor(1, thread_name_prefix="build-read-ahead") as pool:
         ahead = None
         for i, path in enumerate(tqdm(todo, desc="build episodes", unit="ep", disable=not cfg.progress)):
             loaded, ahead = ahead, None
@@ -247,6 +251,23 @@ def build(cfg: BuildConfig) -> BuildSummary:
                            {"topics": asdict(cfg.topics), "sync": asdict(cfg.sync), "encoder": asdict(cfg.encoder),
                             "image_size": list(size) if size else None})
     return BuildSummary(str(root), built, skipped, refused, n_frames, time.perf_counter() - t_start, ep_seconds)
+
+
+@contextmanager
+def frozen_heap():
+    """While building, the collector leaves what existed before the build alone (``gc.freeze``).
+
+    Everything imported for the build (torch, datasets, LeRobot: millions of objects) is otherwise rescanned
+    by each full collection, 0.2-0.35 s with the interpreter lock held, so the encoder threads stop for it;
+    a 6-episode build spent 0.4-0.7 s there, 0.2 s with the heap frozen. Objects made during the build are
+    collected as usual; the freeze is undone afterwards, and whatever garbage it held back is collected by
+    the next full collection (no ``gc.collect()`` first: with LeRobot's stack loaded that alone takes
+    ~0.3 s)."""
+    gc.freeze()
+    try:
+        yield
+    finally:
+        gc.unfreeze()
 
 
 def _committed_episodes(root: Path) -> int:

@@ -118,3 +118,10 @@ def test_the_lean_episode_index_is_lerobots(built):
         meta = dataset_metadata.LeRobotDatasetMetadata("test/synthetic", root=root)
         assert meta.episodes.to_list() == want.to_list()
     assert dataset_metadata.load_episodes is load_episodes
+
+
+def test_the_build_leaves_the_collector_as_it_found_it(built):
+    import gc
+
+    # the build freezes the heap it starts with (full collections skip LeRobot's stack) and undoes it
+    assert gc.get_freeze_count() == 0 and gc.isenabled()
