@@ -28,7 +28,8 @@ class TickStats:
 
     @property
     def dropped(self) -> int:
-        return len(self.dropped_at)
+        """Ticks' worth of wall time the session skipped where it re-anchored (a 1 s stall drops 40 ticks)."""
+        return sum(max(late // self.period_ns, 1) for _, late in self.dropped_at)
 
     @property
     def late(self) -> int:

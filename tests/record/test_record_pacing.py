@@ -42,8 +42,10 @@ def test_a_stall_beyond_the_catch_up_bound_drops_and_the_clock_reanchors():
     time.sleep(0.08)  # a stall of three periods, beyond the 50 ms bound
     p.tick_done(p.tick_started(25 * MS))
     s = p.stats.summary()
-    assert s["ticks"] == 2 and s["dropped_ticks"] == 1 and s["late_ticks"] == 0
-    assert s["lateness_max_ms"] >= 50
+    late = p.stats.dropped_at[0][1]
+    assert late >= 50 * MS and s["lateness_max_ms"] >= 50
+    # the wall time skipped, in ticks: the late tick ran, the periods of the stall did not
+    assert s["ticks"] == 2 and s["dropped_ticks"] == late // (25 * MS) >= 2 and s["late_ticks"] == 0
     # re-anchored: the session is at the late tick's deadline again, the lost wall time is not made up
     assert abs(p.now() - 25 * MS) < 20 * MS
 
