@@ -7,6 +7,7 @@ import signal
 import subprocess
 import sys
 import time
+from collections import Counter
 from pathlib import Path
 
 import numpy as np
@@ -177,19 +178,14 @@ def test_fast_image_decoding_equals_the_generic_ros2_decoder(tmp_path):
         w.finish()
     session = tmp_path / "session.mcap"
     write_synthetic_session(session, SyntheticStreams(seconds=0.3, jitter_ms=0.0))
-    factory = DecoderFactory()
-    for p in (path, session):
-        n = 0
-        for schema, data in _cdr_messages(p, (schemas.IMAGE, schemas.COMPRESSED_IMAGE)):
-            a, b = factory.decoder_for("cdr", schema)(data), _fast_image(schema.name, data)
-            assert (b.header.stamp.sec, b.header.stamp.nanosec, b.header.frame_id) == \
-                (a.header.stamp.sec, a.header.stamp.nanosec, a.header.frame_id)
-            assert bytes(b.data) == bytes(a.data)
-            for k in ("format", "height", "width", "encoding", "is_bigendian", "step"):
-                if hasattr(a, k):
-                    assert getattr(b, k) == getattr(a, k), k
-            n += 1
-        assert n >= 8
+    seen = Counter()
+    for p, _, a, b in _decoded_both_ways((path, session), (schemas.IMAGE, schemas.COMPRESSED_IMAGE), _fast_image):
+        assert bytes(b.data) == bytes(a.data)
+        for k in ("format", "height", "width", "encoding", "is_bigendian", "step"):
+            if hasattr(a, k):
+                assert getattr(b, k) == getattr(a, k), k
+        seen[p] += 1
+    assert seen[path] >= 8 and seen[session] >= 8
 
 
 def test_fast_vector_decoding_equals_the_generic_ros2_decoder(tmp_path):
@@ -217,25 +213,33 @@ def test_fast_vector_decoding_equals_the_generic_ros2_decoder(tmp_path):
         w.finish()
     session = tmp_path / "session.mcap"
     write_synthetic_session(session, SyntheticStreams(seconds=0.3, jitter_ms=0.0))
-    factory = DecoderFactory()
-    for p in (path, session):
-        n = 0
-        for schema, data in _cdr_messages(p, (schemas.JOINT_STATE, schemas.SKIN_FORCES)):
-            a, b = factory.decoder_for("cdr", schema)(data), _fast_vector(schema.name, data, {})
-            assert b is not None
-            assert (b.header.stamp.sec, b.header.stamp.nanosec, b.header.frame_id) == \
-                (a.header.stamp.sec, a.header.stamp.nanosec, a.header.frame_id)
-            assert list(b.name) == list(a.name)
-            fields = ("position", "velocity", "effort") if schema.name == schemas.JOINT_STATE else ("force",)
-            for k in fields:
-                np.testing.assert_array_equal(np.asarray(getattr(b, k), float), np.asarray(getattr(a, k), float))
-            if schema.name == schemas.SKIN_FORCES:
-                assert bytes(b.status) == bytes(a.status)
-            n += 1
-        assert n > 0
+    seen = Counter()
+    for p, schema, a, b in _decoded_both_ways((path, session), (schemas.JOINT_STATE, schemas.SKIN_FORCES),
+                                              lambda name, data: _fast_vector(name, data, {})):
+        assert list(b.name) == list(a.name)
+        fields = ("position", "velocity", "effort") if schema == schemas.JOINT_STATE else ("force",)
+        for k in fields:
+            np.testing.assert_array_equal(np.asarray(getattr(b, k), float), np.asarray(getattr(a, k), float))
+        if schema == schemas.SKIN_FORCES:
+            assert bytes(b.status) == bytes(a.status)
+        seen[p] += 1
+    assert seen[path] > 0 and seen[session] > 0
     # a cut message is not guessed at: the generic decoder gets it (and reports what is wrong)
     data = next(d for _, d in _cdr_messages(path, (schemas.JOINT_STATE,)))
     assert _fast_vector(schemas.JOINT_STATE, data[:-3], {}) is None
+
+
+def _decoded_both_ways(paths, schema_names: tuple[str, ...], fast):
+    """(path, schema name, generic message, ``fast`` message) of every message of ``paths`` whose schema is one
+    of ``schema_names``; the fast decoder must decode each, with the generic decoder's header."""
+    factory = DecoderFactory()
+    for p in paths:
+        for schema, data in _cdr_messages(p, schema_names):
+            a, b = factory.decoder_for("cdr", schema)(data), fast(schema.name, data)
+            assert b is not None
+            assert (b.header.stamp.sec, b.header.stamp.nanosec, b.header.frame_id) == \
+                (a.header.stamp.sec, a.header.stamp.nanosec, a.header.frame_id)
+            yield p, schema.name, a, b
 
 
 def _cdr_messages(path: Path, schema_names: tuple[str, ...]):
