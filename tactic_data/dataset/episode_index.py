@@ -30,15 +30,16 @@ def load_episode_index(root: Path):
     paths = sorted((Path(root) / EPISODES_DIR).glob("*/*.parquet"))
     if not paths:
         return load_episodes(root)  # LeRobot's own error for a dataset without an index
-    names = pq.read_schema(paths[0]).names
-    columns = [n for n in names if not n.startswith("stats/")]
-    tables = []
+    names, columns, tables = None, None, []
     for path in paths:
-        schema = pq.read_schema(path)
-        if set(schema.names) != set(names):
-            log.debug("%s: columns differ from %s; loading the episode index with LeRobot", path, paths[0])
-            return load_episodes(root)
-        tables.append(pq.read_table(path, columns=columns))
+        with pq.ParquetFile(path) as f:  # one footer read per file: its columns, then its rows
+            have = f.schema_arrow.names
+            if names is None:
+                names, columns = have, [n for n in have if not n.startswith("stats/")]
+            elif set(have) != set(names):
+                log.debug("%s: columns differ from %s; loading the episode index with LeRobot", path, paths[0])
+                return load_episodes(root)
+            tables.append(f.read(columns=columns))
     return datasets.Dataset(pa.concat_tables(tables))
 
 

@@ -112,7 +112,7 @@ def bench(cfg: RecordBenchConfig) -> int:
                    "streams": streams, "messages": res.counts,
                    # late (caught-up) and dropped ticks that would have been on time without the stalls the probe
                    # saw in their lateness (the whole machine stopped)
-                   **{f"{kind}_ticks_in_host_stalls": sum(probe.explains(at, late, int(1e9 / rc.controller.control_hz))
+                   **{f"{kind}_ticks_in_host_stalls": sum(probe.explains(at, late, rec.period_ns)
                                                           for at, late in ats)
                       for kind, ats in (("late", res.late_at), ("dropped", res.dropped_at))},
                    "catch_up_ms": cfg.catch_up_ms,
