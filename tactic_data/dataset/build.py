@@ -16,7 +16,8 @@ from tqdm import tqdm
 from tactic_data.dataset import features as F
 from tactic_data.dataset import sidecar
 from tactic_data.dataset.atomic import atomic_parquet_files, remove_partial_files
-from tactic_data.dataset.encoders import EncoderConfig, lerobot_encoders, image_stats, skip_noop_image_embedding
+from tactic_data.dataset.encoders import (EncoderConfig, image_stats, lerobot_encoders, quiet_codecs,
+                                         skip_noop_image_embedding)
 from tactic_data.dataset.episode_index import lean_episode_index
 from tactic_data.dataset.frames import TRUNCATED, load_session_frames
 from tactic_data.raw import RawSessionError, TopicMap, list_sessions
@@ -226,7 +227,8 @@ def build(cfg: BuildConfig) -> BuildSummary:
     # encoders and saved (the encoders' flush and LeRobot's episode save leave a core idle otherwise). It
     # needs the dataset's image size, known once the first episode is loaded.
     with image_stats(cfg.encoder.image_stats_every), skip_noop_image_embedding(), atomic_parquet_files(), \
-            lean_episode_index(), frozen_heap(), ThreadPoolExecutor(1, thread_name_prefix="build-read-ahead") as pool:
+            lean_episode_index(), frozen_heap(), quiet_codecs(), \
+            ThreadPoolExecutor(1, thread_name_prefix="build-read-ahead") as pool:
         ahead = None
         for i, path in enumerate(tqdm(todo, desc="build episodes", unit="ep", disable=not cfg.progress)):
             loaded, ahead = ahead, None

@@ -182,3 +182,17 @@ def skip_noop_image_embedding():
         yield
     finally:
         dataset_writer.embed_images = base
+
+
+@contextmanager
+def quiet_codecs():
+    """While building, libav prints warnings and errors only: without this, libx264 writes its options banner
+    (an info-level line of ~700 characters) on stderr for every episode's colour video. libav's own default
+    level (info) is restored afterwards."""
+    import av.logging
+
+    av.logging.set_libav_level(av.logging.WARNING)
+    try:
+        yield
+    finally:
+        av.logging.set_libav_level(av.logging.INFO)

@@ -129,6 +129,22 @@ def test_build_is_incremental_and_recovers_truncated_on_request(built, tmp_path,
     assert again.built == [] and len(again.skipped) == 4
 
 
+def test_build_keeps_stderr_to_warnings(tmp_path, raw_sessions, capfd):
+    """libav's info lines (libx264's ~700-character options banner per episode) stay off the terminal during a
+    build, and libav's default level is back afterwards."""
+    import av.logging
+
+    from tactic_data.dataset.build import BuildConfig, build
+
+    raw_sessions(tmp_path / "raw", 1, seconds=1.0)
+    capfd.readouterr()
+    s = build(BuildConfig(raw=str(tmp_path / "raw"), repo_id="test/quiet", root=str(tmp_path / "ds"), progress=False))
+    assert len(s.built) == 1
+    err = capfd.readouterr().err
+    assert "x264" not in err and "options:" not in err, err[:300]
+    assert av.logging.get_level() is None  # PyAV's own Python logging is left as it was (off)
+
+
 def test_ros2_bag_with_realsense_topics_is_ingested_through_a_topic_map(tmp_path):
     from mcap_ros2.writer import Writer
 
