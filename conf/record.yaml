@@ -15,7 +15,7 @@ defaults:
 
 episodes: 2
 play: mixed            # expert | random | mixed (alternating)
-seed: 0
+seed: null             # null: episode_NNNNNN.mcap gets scene seed N (a re-run goes on with new scenes)
 episode_seconds: 0     # 0: the task's time limit
 repo_id: local/tactic_sim_${task.name}
 raw: datasets/raw/${repo_id}

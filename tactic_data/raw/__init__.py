@@ -12,7 +12,7 @@ from tactic_data.raw.errors import RawSessionError
 from tactic_data.raw.reader import (ImageStream, RawSession, VectorStream, list_sessions, read_session, read_stamps,
                                     recover)
 from tactic_data.raw.topics import TopicMap
-from tactic_data.raw.writer import SessionWriter, next_episode_path
+from tactic_data.raw.writer import SessionWriter, next_episode_index, next_episode_path
 
 __all__ = [
     "EpisodeInfo",
@@ -23,6 +23,7 @@ __all__ = [
     "TopicMap",
     "VectorStream",
     "list_sessions",
+    "next_episode_index",
     "next_episode_path",
     "read_session",
     "read_stamps",

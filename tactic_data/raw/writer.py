@@ -29,12 +29,21 @@ EPISODE_GLOB = "episode_*.mcap"
 _EPISODE_RE = re.compile(r"episode_(\d+)\.mcap$")
 
 
+def next_episode_index(directory: str | Path) -> int:
+    """The index N of the next ``episode_NNNNNN.mcap`` in ``directory``: one past the highest there (partial
+    files count: an index is never reused); 0 for an empty or missing directory."""
+    directory = Path(directory)
+    if not directory.is_dir():
+        return 0
+    taken = [int(m.group(1)) for p in directory.iterdir() if (m := _EPISODE_RE.search(p.name))]
+    return max(taken, default=-1) + 1
+
+
 def next_episode_path(directory: str | Path) -> Path:
     """``<dir>/episode_NNNNNN.mcap`` after the highest index there (partial files count: never reused)."""
     directory = Path(directory)
     directory.mkdir(parents=True, exist_ok=True)
-    taken = [int(m.group(1)) for p in directory.iterdir() if (m := _EPISODE_RE.search(p.name))]
-    return directory / f"episode_{max(taken, default=-1) + 1:06d}.mcap"
+    return directory / f"episode_{next_episode_index(directory):06d}.mcap"
 
 
 def _stamp(ns: int) -> dict:

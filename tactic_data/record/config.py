@@ -27,7 +27,9 @@ class RecordConfig:
     topics: TopicMap = field(default_factory=TopicMap)  # topic names written (conf/topics)
     episodes: int = 2  # episodes to record
     play: str = "mixed"  # simulated operator: expert, random, or mixed (expert and random alternate)
-    seed: int = 0  # episode i of this run uses scene seed seed + i
+    # scene seed of this run's first episode (episode i uses seed + i); null: go on from the sessions already in
+    # `raw` (episode_NNNNNN.mcap gets seed N), so that a re-run records new scenes instead of the same ones again
+    seed: int | None = None
     episode_seconds: float = 0.0  # time limit of an episode (0 = the task's own)
     stop_after_success_s: float = 0.5  # the expert releases the trigger this long after success
     operator: str = "simulated"  # who teleoperates (kept in the episode metadata)

@@ -26,7 +26,7 @@ import numpy as np
 from tqdm import tqdm
 
 from tactic_data.realtime import lock_memory, realtime_thread
-from tactic_data.raw import EpisodeInfo, SessionWriter, next_episode_path
+from tactic_data.raw import EpisodeInfo, SessionWriter, next_episode_index, next_episode_path
 from tactic_data.record.config import PLAYS, RecordConfig
 from tactic_data.record.pacing import Pacer, monotonic_samples
 from tactic_data.record.sources import CAMERAS, EXOS, ROBOTS, SKINS
@@ -88,10 +88,14 @@ class Recorder:
         self.pacer = Pacer(self.period_ns, int(cfg.catch_up_ms * MS))
         self.robot = ROBOTS[cfg.robot](task, cfg.camera, cfg.controller)
         self.camera = CAMERAS[cfg.camera_source](self.robot, cfg.camera.fps, replay=cfg.replay, topics=cfg.topics)
-        self.skin = SKINS[cfg.skin_source](cfg.skin, self.pacer.to_session, seed=cfg.seed)
+        self.raw = Path(cfg.raw)
+        # Episode i of this run uses scene seed base_seed + i; without a seed, a run goes on from the sessions
+        # already in the raw directory (the next one, episode_N, gets seed N) instead of repeating their scenes.
+        self.base_seed = int(cfg.seed) if cfg.seed is not None else next_episode_index(self.raw)
+        # the skin boards' calibration and noise: the same boards from run to run unless a seed is given
+        self.skin = SKINS[cfg.skin_source](cfg.skin, self.pacer.to_session, seed=int(cfg.seed or 0))
         self.exo = EXOS[cfg.exo_source](cfg.exo, self.pacer.to_session)
         self.keyboard = KeyboardTrigger() if cfg.trigger == "keyboard" else None
-        self.raw = Path(cfg.raw)
         self.time_limit_ns = int(self.robot.env.task_cfg.episode_seconds * 1e9)
         self._shift = np.zeros(7)
         self._last_stamp: dict[str, int] = {}
@@ -165,7 +169,7 @@ class Recorder:
     # ── one episode ──────────────────────────────────────────────────────────────────────────────────
     def episode(self, index: int, play: str, bar) -> EpisodeResult | None:
         cfg = self.cfg
-        seed = cfg.seed + index
+        seed = self.base_seed + index
         obs = self.robot.reset(seed)
         policy = self.robot.policy(play)
         self.skin.wait_ready()

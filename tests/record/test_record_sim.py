@@ -115,6 +115,8 @@ def test_kill_9_during_recording_keeps_earlier_episodes_and_a_rerun_continues(tm
     assert out.returncode == 0, out.stderr[-4000:]
     assert (raw / "episode_000002.mcap").exists()
     assert {p: (raw / p).read_bytes() for p in before} == before  # raw files never rewritten
+    # without a seed, the re-run goes on with new scenes: episode_N is scene seed N, not a repeat of seed 0
+    assert first.episode.seed == 0 and read_session(raw / "episode_000002.mcap").episode.seed == 2
     from lerobot.datasets.lerobot_dataset import LeRobotDataset
 
     ds = LeRobotDataset("test/kill", root=tmp_path / "ds")
