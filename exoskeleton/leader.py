@@ -26,6 +26,7 @@ class LeaderArm:
     def __init__(self, cfg: ExoConfig, limits: RobotLimits, calibration: ExoCalibration | None = None,
                  clock: Callable[[], int] = time.monotonic_ns, notify: Callable[[TeleopEvent], None] | None = None):
         self.cfg = cfg
+        self.clock = clock
         self.calibration = calibration if calibration is not None else ExoCalibration.load(cfg.calibration)
         self.bus = ExoBus(cfg.bus, clock=clock)
         self.stream = ExoStream(self.bus, cfg.read_rate_hz, on_sample=self._on_sample)
@@ -60,6 +61,21 @@ class LeaderArm:
 
     def drain(self) -> list[ExoSample]:
         return self.stream.drain()
+
+    def wait_for_sample(self, max_age_s: float, timeout_s: float = 2.0) -> ExoSample | None:
+        """The newest sample once it is younger than ``max_age_s``, waiting up to ``timeout_s`` (None then).
+
+        For a caller about to start its control clock after holding the interpreter for a while (a garbage
+        collection, locking memory, a scene reset): the reader thread was held off too, and teleoperation's
+        first tick would otherwise see a stale sample and hold the robot as if the bus were lost."""
+        deadline = time.monotonic() + timeout_s
+        while True:
+            s = self.stream.latest()
+            if s is not None and self.clock() - s.t_ns <= max_age_s * 1e9:
+                return s
+            if time.monotonic() >= deadline:
+                return None
+            time.sleep(0.001)
 
     def trigger_events(self) -> list[TriggerEvent]:
         with self._lock:

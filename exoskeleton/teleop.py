@@ -141,6 +141,14 @@ class Teleoperator:
             self.state = PAIRING
             self._last_target = None
 
+    def pair_again(self) -> None:
+        """Start pairing afresh, whatever the state: the robot was moved by something other than teleoperation
+        (a simulated scene reset puts it in a new pose), so it follows the leader only once the two agree
+        again. Without this the leader's move to the new pose reads as a target jump and holds the robot."""
+        self.state = PAIRING
+        self._last_target = None
+        self._approach_announced = False
+
     # -- phases -----------------------------------------------------------------------------------------
     def _fault(self, sample: ExoSample | None, t_ns: int, q: np.ndarray) -> tuple[str, str, dict] | None:
         if sample is None or t_ns - sample.t_ns > self.cfg.stale_timeout_s * 1e9:

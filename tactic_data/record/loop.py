@@ -25,6 +25,7 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
+from exoskeleton.teleop import ENGAGED
 from tactic_data.realtime import lock_memory, realtime_thread
 from tactic_data.raw import EpisodeInfo, SessionWriter, next_episode_index, next_episode_path
 from tactic_data.record.config import PLAYS, RecordConfig
@@ -171,8 +172,10 @@ class Recorder:
         cfg = self.cfg
         seed = self.base_seed + index
         obs = self.robot.reset(seed)
+        self.exo.pair_again()  # the reset moved the robot: the leader must agree with its new pose first
         policy = self.robot.policy(play)
         self.skin.wait_ready()
+        self.exo.wait_fresh()
         self.pacer.start(self.robot.time_ns)
         t = self.robot.time_ns
         q_op = np.asarray(obs["q"], float).copy()
@@ -225,9 +228,11 @@ class Recorder:
         success_at = None
         release_at = None
         stop_requested = False
+        not_following = 0  # recorded ticks on which teleoperation did not pass the leader on (a hold, pairing)
         try:
             # Opening the file took wall time the session does not see: session time t is now, and samples
             # that arrived meanwhile belong to no tick of the episode.
+            self.exo.wait_fresh()  # the collection and the memory lock above held the leader's reader off too
             self.pacer.start(t)
             self.exo.drain()
             self.skin.drain()
@@ -250,6 +255,7 @@ class Recorder:
                     else:
                         pressed = pressed or False
                 obs, q_op = self._tick(t, writer, policy, obs, q_op, pressed)
+                not_following += self._last_cmd.state != ENGAGED
                 t += self.period_ns
                 bar.update(1)
                 events = self.exo.trigger_events()
@@ -285,7 +291,8 @@ class Recorder:
             writer.abort()
             raise
         # major page faults while recording: each one stalls whichever thread hits it on a disk read
-        ticks = {**self.pacer.stats.summary(), "camera_frames_dropped": camera_dropped, "major_page_faults": faults}
+        ticks = {**self.pacer.stats.summary(), "teleop_not_engaged_ticks": not_following,
+                 "camera_frames_dropped": camera_dropped, "major_page_faults": faults}
         writer.close(success=self.robot.succeeded, notes=cfg.notes, **{f"tick_{k}": v for k, v in ticks.items()})
         return EpisodeResult(str(path), self.robot.task_name, play, seed, self.robot.succeeded,
                              (t - recording_since) / 1e9, writer.counts, ticks, wall_seconds=wall,

@@ -350,6 +350,17 @@ class EmulatedExo:
     def trigger_events(self):
         return self.arm.trigger_events()
 
+    def pair_again(self) -> None:
+        """The scene was reset (the robot is in a new pose): teleoperation pairs again before it follows."""
+        self.arm.teleop.pair_again()
+
+    def wait_fresh(self) -> None:
+        """Wait (up to 2 s) for a sample no older than two read periods, so that the control clock starts on
+        a live leader; after the timeout teleoperation's own staleness check holds the robot."""
+        if self.arm.wait_for_sample(2.0 / self.arm.cfg.read_rate_hz) is None:
+            log.warning("exoskeleton: no fresh sample within 2 s (%s); the robot holds until one arrives",
+                        self.arm.health().last_error or "no read error")
+
     @property
     def state(self) -> str:
         return self.arm.teleop.state

@@ -30,7 +30,7 @@ def run(cfg: RecordConfig) -> int:
     for r in results:
         print(f"recorded {r.path}: {r.task} {r.play} seed {r.seed}, {r.seconds:.1f} s, success={r.success}, "
               f"ticks {r.ticks['ticks']} (dropped {r.ticks['dropped_ticks']}, late {r.ticks['late_ticks']}, "
-              f"max late {r.ticks['lateness_max_ms']} ms)")
+              f"max late {r.ticks['lateness_max_ms']} ms, teleop not engaged {r.ticks['teleop_not_engaged_ticks']})")
     if cfg.build_after:
         from tactic_data.dataset.build import build
 

@@ -34,6 +34,21 @@ def test_leader_arm_streams_commands_and_trigger_events(emulator):
         assert [e.kind for e in arm.trigger_events()] == ["start"] and arm.recording
 
 
+def test_wait_for_sample_returns_a_fresh_one_or_none_when_the_bus_is_silent(emulator):
+    cal = ExoCalibration.from_posture([0.0] * 7, 0.0, [0.0] * 7, [1] * 7, [1.0] * 7)
+    cfg = ExoConfig(bus=ExoBusConfig(port=emulator.port, retries=0))
+    with LeaderArm(cfg, LIMITS, cal) as arm:
+        s = arm.wait_for_sample(0.01)
+        assert s is not None and time.monotonic_ns() - s.t_ns < 0.2e9
+        emulator.remove_servo(4)  # every read fails from now on
+        assert wait_for(lambda: arm.health().consecutive_failures >= 1)
+        t0 = time.monotonic()
+        assert arm.wait_for_sample(0.01, timeout_s=0.2) is None
+        assert time.monotonic() - t0 >= 0.2
+        emulator.restore_servo(4)
+        assert arm.wait_for_sample(0.01, timeout_s=5.0) is not None
+
+
 def test_leader_arm_holds_and_reports_a_lost_servo_then_pairs_again(emulator):
     cal = ExoCalibration.from_posture([0.0] * 7, 0.0, [0.0] * 7, [1] * 7, [1.0] * 7)
     q = np.array([0.1, -0.2, 0.3, 0.4, -0.1, 0.2, 0.0])

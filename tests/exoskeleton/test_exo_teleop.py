@@ -106,6 +106,25 @@ def test_target_step_hold_then_repair_without_a_jump():
     assert max(np.max(np.abs(c.velocity)) for c in cmds) <= TeleopConfig().approach_speed_rad_s + 1e-12
 
 
+def test_pair_again_after_the_robot_was_moved_pairs_without_a_hold_or_a_jump():
+    """A scene reset moves the robot and the operator moves the leader to the new pose: paired afresh, that is
+    an approach (or, within tolerance, engaged at once), not a target-step fault."""
+    events = []
+    teleop = Teleoperator(identity_calibration(), LIMITS, TeleopConfig(), notify=events.append)
+    q, cmds = run(teleop, lambda k: np.zeros(7), np.zeros(7), 3)
+    assert cmds[-1].state == ENGAGED
+    new_pose = np.array([0.0, 0.4, 0, -0.3, 0, 0, 0])
+    teleop.pair_again()
+    assert teleop.state == PAIRING
+    q, cmds = run(teleop, lambda k: new_pose, new_pose + 0.001, 2)
+    assert [c.state for c in cmds] == [ENGAGED, ENGAGED]
+    assert not any(e.kind.startswith("hold") for e in events)
+    teleop.pair_again()  # the leader lags the new pose by 0.2 rad: a slow approach, never a step
+    q, cmds = run(teleop, lambda k: np.zeros(7), new_pose * 0.5, 2)
+    assert cmds[0].state == PAIRING and events[-1].kind == "approaching"
+    assert max(np.max(np.abs(c.velocity)) for c in cmds) <= TeleopConfig().approach_speed_rad_s + 1e-12
+
+
 def test_stale_sample_and_hardware_error_hold():
     events = []
     teleop = Teleoperator(identity_calibration(), LIMITS, TeleopConfig(), notify=events.append)

@@ -57,7 +57,7 @@ def test_record_writes_one_mcap_per_episode_with_every_stream_and_metadata(recor
         assert s.stream("exo").extra["trigger"][:3].max() > 0.35
         assert len(s.stream("tactile")) > 0 and s.stream("tactile").values.shape[1] == 22
     assert plays == ["expert", "random"]
-    assert out.stdout.count("recorded ") == 2
+    assert out.stdout.count("recorded ") == 2 and out.stdout.count("teleop not engaged ") == 2
 
 
 @pytest.mark.slow
@@ -176,7 +176,7 @@ def test_bench_record_prints_ticks_drops_lateness_and_realtime_factor_as_json():
     # the task's time limit counts from the scene reset; pairing and the trigger press take a few ticks
     assert fig["bench"] == "record" and 100 <= fig["ticks"] <= 120
     assert fig["ticks"] == pytest.approx(fig["episode_s"] * 40, abs=1)
-    for key in ("dropped_ticks", "late_ticks", "late_ticks_in_host_stalls", "lateness_p50_ms", "lateness_p99_ms", "lateness_max_ms", "tick_work_p99_ms",
+    for key in ("dropped_ticks", "late_ticks", "late_ticks_in_host_stalls", "teleop_not_engaged_ticks", "lateness_p50_ms", "lateness_p99_ms", "lateness_max_ms", "tick_work_p99_ms",
                 "realtime_factor", "ticks_per_s", "raw_mb_per_s"):
         assert isinstance(fig[key], (int, float)), key
     assert 0 < fig["realtime_factor"] <= 1.05
