@@ -284,12 +284,18 @@ def _committed_episodes(root: Path) -> int:
         raise ValueError(f"{info}: unreadable dataset info ({exc}); the dataset is inconsistent") from None
 
 
+def _describe(enc: EncoderConfig) -> str:
+    """The encoder preset in a few words, e.g. ``fast (h264 ultrafast colour, lossless HEVC depth)``."""
+    rgb = f"{enc.rgb_codec} {enc.rgb_preset}".strip() if enc.rgb_codec else "LeRobot's default"
+    return f"{enc.name} ({rgb} colour, lossless HEVC depth)"
+
+
 @hydra_stage("build", BuildConfig, config_name="build")
 def run(cfg: BuildConfig) -> int:
     s = build(cfg)
     print(f"dataset {s.root}: built {len(s.built)} episode(s), {s.frames} frames "
           f"({s.episode_seconds:.1f} s of data in {s.seconds:.1f} s, {s.realtime_factor:.1f}x real time); "
-          f"{len(s.skipped)} already built; {len(s.refused)} refused")
+          f"{len(s.skipped)} already built; {len(s.refused)} refused; encoders: {_describe(cfg.encoder)}")
     for r in s.refused:
         print(f"  refused {r['raw']}: {'; '.join(r['reasons'])}")
     return 1 if (cfg.fail_on_refusal and s.refused) else 0

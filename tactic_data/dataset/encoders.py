@@ -186,13 +186,20 @@ def skip_noop_image_embedding():
 
 @contextmanager
 def quiet_codecs():
-    """While building, libav prints warnings and errors only: without this, libx264 writes its options banner
-    (an info-level line of ~700 characters) on stderr for every episode's colour video. libav's own default
-    level (info) is restored afterwards."""
+    """While building, libav prints warnings and errors only, and LeRobot's codec choice is not logged: without
+    this, libx264 writes its options banner (an info-level line of ~700 characters) on stderr for every
+    episode's colour video, and LeRobot logs "Using video codec" twice per episode (the build's summary names
+    the encoder preset once). libav's own default level (info) and the logger's level are restored afterwards."""
+    import logging
+
     import av.logging
 
+    codec_log = logging.getLogger("lerobot.configs.video")
+    level = codec_log.level
+    codec_log.setLevel(max(logging.WARNING, codec_log.getEffectiveLevel()))
     av.logging.set_libav_level(av.logging.WARNING)
     try:
         yield
     finally:
         av.logging.set_libav_level(av.logging.INFO)
+        codec_log.setLevel(level)

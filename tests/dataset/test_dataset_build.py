@@ -188,6 +188,9 @@ def test_ros2_bag_with_realsense_topics_is_ingested_through_a_topic_map(tmp_path
                           "width=320", "height=240", "default_task=side_rollover", "progress=false"],
                          capture_output=True, text=True, timeout=600)
     assert out.returncode == 0, out.stderr[-2000:]
+    assert "built 1 episode(s)" in out.stdout and "encoders: fast (h264 ultrafast colour" in out.stdout
+    chatter = out.stdout + out.stderr
+    assert "Using video codec" not in chatter and "264 - core" not in chatter  # one summary, no codec chatter
     from lerobot.datasets.lerobot_dataset import LeRobotDataset
 
     ds = LeRobotDataset("test/rs", root=root)
