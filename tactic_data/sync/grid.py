@@ -24,7 +24,11 @@ def _default_streams() -> dict[str, StreamSyncConfig]:
         "rgb": StreamSyncConfig("latest", 60.0, 100.0, True),
         "depth": StreamSyncConfig("latest", 60.0, 100.0, True),
         "joints": StreamSyncConfig("interpolate", 100.0, 100.0, True),
-        "tactile": StreamSyncConfig("interpolate", 100.0, 100.0, False),
+        # The skin boards' datagrams arrive on the wall clock: a host stall the recorder catches up (up to its
+        # catch_up_ms, 250 ms) is a hole in this stream, since nothing arrives while the machine is stopped. The
+        # bound matches that, so an episode the recorder kept whole is not refused for it; a longer stall
+        # drops ticks and is refused here.
+        "tactile": StreamSyncConfig("interpolate", 100.0, 250.0, False),
         # The leader's bus reader pauses ~0.3 s to ping every servo after a failed read; teleop holds the
         # robot meanwhile (the action stream stays on time), so such a pause is interpolated, not refused.
         "exo": StreamSyncConfig("interpolate", 250.0, 500.0, False),

@@ -67,3 +67,26 @@ def test_missing_required_stream_refuses_and_missing_optional_is_zero_filled():
                       _cfg(joints=StreamSyncConfig("interpolate", 100, 50),
                            tactile=StreamSyncConfig("interpolate", 100, 50, required=False)), dims={"tactile": 22})
     assert res.values["tactile"].shape == (5, 22) and res.reports["tactile"].rule == "missing"
+
+
+def test_default_skin_bound_accepts_a_hole_the_recorder_caught_up_and_refuses_a_longer_one():
+    """The skin arrives on the wall clock, so a host stall is a hole in it. One the recorder catches up (up to
+    its catch_up_ms) keeps the episode; one beyond that (the recorder dropped ticks there) refuses it."""
+    from tactic_data.record.config import RecordConfig
+
+    catch_up = RecordConfig.catch_up_ms
+    joints = np.arange(0, 2001, 10) * MS
+
+    def skin_with_hole(hole_ms: float) -> np.ndarray:
+        before = np.arange(0, 801, 10) * MS
+        return np.concatenate([before, before[-1] + int(hole_ms * MS) + np.arange(0, 1001, 10) * MS])
+
+    streams = {"joints": StreamSyncConfig("interpolate", 100, 100), "tactile": SyncConfig().streams["tactile"]}
+    ok = skin_with_hole(catch_up - 10)
+    res = synchronise({"joints": joints, "tactile": ok}, {"joints": np.zeros((len(joints), 7)),
+                                                         "tactile": np.zeros((len(ok), 22))}, _cfg(**streams))
+    assert res.reports["tactile"].ok and res.reports["tactile"].largest_gap_ms == pytest.approx(catch_up - 10)
+    long = skin_with_hole(catch_up + 40)
+    with pytest.raises(SyncRefused, match="stream 'tactile': gap of"):
+        synchronise({"joints": joints, "tactile": long}, {"joints": np.zeros((len(joints), 7)),
+                                                          "tactile": np.zeros((len(long), 22))}, _cfg(**streams))
