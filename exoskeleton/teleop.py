@@ -138,8 +138,7 @@ class Teleoperator:
     def resume(self) -> None:
         """Leave a hold manually (with ``auto_repair=False``): pairing starts again, never a jump."""
         if self.state == HOLD:
-            self.state = PAIRING
-            self._last_target = None
+            self.pair_again()
 
     def pair_again(self) -> None:
         """Start pairing afresh, whatever the state: the robot was moved by something other than teleoperation
